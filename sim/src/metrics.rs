@@ -49,6 +49,11 @@ pub struct SessionMetrics {
     pub tracking_rms_mm: f64,
     /// RMS of rendered force minus α_F × environment force while engaged (N).
     pub force_error_rms_n: f64,
+    /// RMS of the slave's compensated force minus the true contact force (N): the tool
+    /// compensation's error (0 with the ideal contact sensor).
+    pub compensation_error_rms_n: f64,
+    /// Largest such difference (N).
+    pub compensation_error_max_n: f64,
     /// Largest environment force measured by the slave (N).
     pub max_env_force_n: f64,
     /// Largest force rendered on the handle (N).

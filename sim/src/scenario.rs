@@ -1,12 +1,12 @@
 //! The scenario file of `teleop-sim session` (`config/session.toml`).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use teleop_master::config::{DeviceSection, HapticsSection};
 use teleop_shared::config::{check_range, load_checked, SafetySection, Source, Validate};
 use teleop_shared::error::ConfigError;
-use teleop_slave::config::{MappingSection, RobotSection};
+use teleop_slave::config::{CompensationSection, MappingSection, RobotSection, SensorSection};
 
 fn d_duration() -> f64 {
     10.0
@@ -71,6 +71,12 @@ pub struct SlavePart {
     /// The simulated robot.
     #[serde(default)]
     pub robot: RobotSection,
+    /// The force/torque sensor on it.
+    #[serde(default)]
+    pub sensor: SensorSection,
+    /// Tool compensation.
+    #[serde(default)]
+    pub compensation: CompensationSection,
 }
 
 /// A whole scenario.
@@ -86,12 +92,19 @@ pub struct Scenario {
     /// Slave site.
     #[serde(default)]
     pub slave: SlavePart,
+    /// The file it was loaded from (empty when built in): files it names are relative to
+    /// its directory.
+    #[serde(skip)]
+    pub file: PathBuf,
 }
 
 impl Scenario {
     /// Loads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        load_checked(path).map(|(s, _)| s)
+        load_checked(path).map(|(s, _): (Self, _)| Self {
+            file: path.to_path_buf(),
+            ..s
+        })
     }
 }
 
@@ -106,6 +119,8 @@ impl Validate for Scenario {
         self.master.device.validate(src, "master.device")?;
         self.slave.mapping.validate(src, "slave.mapping")?;
         self.slave.safety.validate(src, "slave.safety")?;
-        self.slave.robot.validate(src, "slave.robot")
+        self.slave.robot.validate(src, "slave.robot")?;
+        let f = self.slave.compensation.motion_filter_s;
+        check_range(src, "slave.compensation", "motion_filter_s", f, 1e-4, 1.0)
     }
 }

@@ -9,12 +9,12 @@ use std::time::Instant;
 use serde::Serialize;
 use teleop_master::device::Device;
 use teleop_master::site::MasterSite;
-use teleop_plants::spring_wall::SpringWallRobot;
+use teleop_plants::instrumented::InstrumentedRobot;
 use teleop_shared::msg::FeedbackFlags;
 use teleop_shared::report::SiteSummary;
 use teleop_shared::time::{secs_to_ns, Clock, VirtualClock, NS_PER_S};
 use teleop_shared::transport::inproc::{self, InProcLink};
-use teleop_slave::config::RobotSection;
+use teleop_slave::setup;
 use teleop_slave::site::SlaveSite;
 
 use crate::metrics::{Rms, SessionMetrics};
@@ -31,6 +31,9 @@ pub enum SessionError {
         /// Why.
         reason: String,
     },
+    /// A file the scenario names could not be used.
+    #[error(transparent)]
+    Setup(#[from] teleop_slave::setup::SetupError),
     /// A report file could not be written.
     #[error("writing {}: {source}", path.display())]
     Write {
@@ -68,6 +71,9 @@ struct TraceRow {
     env_force_x: f64,
     env_force_y: f64,
     env_force_z: f64,
+    true_force_x: f64,
+    true_force_y: f64,
+    true_force_z: f64,
     rendered_force_x: f64,
     rendered_force_y: f64,
     rendered_force_z: f64,
@@ -76,7 +82,7 @@ struct TraceRow {
 }
 
 type Master = MasterSite<Device, InProcLink>;
-type Slave = SlaveSite<SpringWallRobot, InProcLink>;
+type Slave = SlaveSite<InstrumentedRobot, InProcLink>;
 
 fn build(sc: &Scenario, clock: &VirtualClock) -> Result<(Master, Slave), SessionError> {
     let (lm, ls) = inproc::pair(Arc::new(clock.clone()) as Arc<dyn Clock>);
@@ -86,13 +92,13 @@ fn build(sc: &Scenario, clock: &VirtualClock) -> Result<(Master, Slave), Session
         .device
         .build()
         .map_err(|(field, reason)| SessionError::Device { field, reason })?;
-    let robot = match &sc.slave.robot {
-        RobotSection::SpringWall(c) => SpringWallRobot::new(c.clone()),
-    };
+    let sl = &sc.slave;
+    let robot = setup::robot(&sc.file, &sl.robot, &sl.sensor)?;
+    let compensator = setup::compensator(&sc.file, &sl.compensation)?;
     let m = &sc.master;
     let master = MasterSite::new(device, lm, s.rate_hz, s.status_hz, &m.haptics, &m.safety);
-    let sl = &sc.slave;
-    let slave = SlaveSite::new(robot, ls, s.rate_hz, s.status_hz, &sl.mapping, &sl.safety);
+    let slave = SlaveSite::new(robot, ls, s.rate_hz, s.status_hz, &sl.mapping, &sl.safety)
+        .with_compensator(compensator);
     Ok((master, slave))
 }
 
@@ -101,6 +107,7 @@ fn build(sc: &Scenario, clock: &VirtualClock) -> Result<(Master, Slave), Session
 struct Meter {
     tracking: Rms,
     force_err: Rms,
+    compensation: Rms,
     env_max: f64,
     rendered_max: f64,
     contact: u64,
@@ -119,6 +126,11 @@ impl Meter {
             st.tool.pose.position,
         );
         let (fe, fr) = (st.wrench.force, mt.output.force);
+        let truth = s
+            .robot()
+            .robot()
+            .contact_force(&tool, &st.tool.linear_velocity);
+        self.compensation.add((fe - truth).norm());
         self.ticks += 1;
         self.contact += contact as u64;
         self.following += following as u64;
@@ -144,6 +156,9 @@ impl Meter {
             env_force_x: fe.x,
             env_force_y: fe.y,
             env_force_z: fe.z,
+            true_force_x: truth.x,
+            true_force_y: truth.y,
+            true_force_z: truth.z,
             rendered_force_x: fr.x,
             rendered_force_y: fr.y,
             rendered_force_z: fr.z,
@@ -165,6 +180,8 @@ impl Meter {
             wall_s,
             tracking_rms_mm: self.tracking.rms(),
             force_error_rms_n: self.force_err.rms(),
+            compensation_error_rms_n: self.compensation.rms(),
+            compensation_error_max_n: self.compensation.max(),
             max_env_force_n: self.env_max,
             max_rendered_force_n: self.rendered_max,
             contact_fraction: frac(self.contact),
@@ -242,6 +259,10 @@ impl SessionResult {
         out += &format!(
             "force     max environment {:.2} N, max rendered {:.2} N; RMS rendered − α_F·environment {:.3} N\n",
             m.max_env_force_n, m.max_rendered_force_n, m.force_error_rms_n
+        );
+        out += &format!(
+            "sensing   compensated − true contact force: RMS {:.3} N, max {:.3} N\n",
+            m.compensation_error_rms_n, m.compensation_error_max_n
         );
         out + &self.master.to_text() + &self.slave.to_text()
     }

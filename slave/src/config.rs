@@ -1,6 +1,6 @@
 //! `slave.toml`: the slave site's configuration.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use teleop_plants::spring_wall::SpringWallConfig;
@@ -65,6 +65,56 @@ impl Default for RobotSection {
     }
 }
 
+/// `[sensor]`: the force/torque sensor the slave reads.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum SensorSection {
+    /// The simulated robot's own contact force, ideal and already in the base frame.
+    #[default]
+    Contact,
+    /// A simulated force/torque sensor with its tool between the flange and the tip.
+    Simulated {
+        /// A data set's JSON (`teleop-sim dataset … --out FILE.csv` writes FILE.json): the
+        /// sensor and tool it was recorded with (its `truth.sensor`), so a model trained on
+        /// that data set fits this sensor. Relative to this file's directory.
+        hardware: PathBuf,
+        /// Seed of the drift and noise; default the data set's.
+        #[serde(default)]
+        seed: Option<u64>,
+    },
+}
+
+fn d_filter() -> f64 {
+    crate::compensation::MOTION_FILTER_S
+}
+
+/// `[compensation]`: how the raw reading becomes the interaction wrench.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompensationSection {
+    /// A model from `teleop-slave identify` (relative to this file's directory); none:
+    /// the reading is only rotated into the base frame.
+    #[serde(default)]
+    pub model: Option<PathBuf>,
+    /// A calibration from `teleop-slave calibrate` (the sensor frame in the flange frame);
+    /// none: the sensor frame is the flange frame.
+    #[serde(default)]
+    pub calibration: Option<PathBuf>,
+    /// Low-pass time constant of the velocity and acceleration estimate (s).
+    #[serde(default = "d_filter")]
+    pub motion_filter_s: f64,
+}
+
+impl Default for CompensationSection {
+    fn default() -> Self {
+        Self {
+            model: None,
+            calibration: None,
+            motion_filter_s: d_filter(),
+        }
+    }
+}
+
 /// The whole `slave.toml`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -87,6 +137,12 @@ pub struct SlaveConfig {
     /// The robot.
     #[serde(default)]
     pub robot: RobotSection,
+    /// The force/torque sensor.
+    #[serde(default)]
+    pub sensor: SensorSection,
+    /// Tool compensation.
+    #[serde(default)]
+    pub compensation: CompensationSection,
 }
 
 impl MappingSection {
@@ -134,6 +190,8 @@ impl Validate for SlaveConfig {
         self.keys.validate(src, "keys")?;
         self.mapping.validate(src, "mapping")?;
         self.safety.validate(src, "safety")?;
-        self.robot.validate(src, "robot")
+        self.robot.validate(src, "robot")?;
+        let f = self.compensation.motion_filter_s;
+        check_range(src, "compensation", "motion_filter_s", f, 1e-4, 1.0)
     }
 }

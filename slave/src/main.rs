@@ -2,11 +2,11 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use teleop_plants::spring_wall::SpringWallRobot;
 use teleop_shared::cli::RunArgs;
 use teleop_shared::msg::Site;
 use teleop_shared::runner::{run_process, start_site};
-use teleop_slave::config::{RobotSection, SlaveConfig};
+use teleop_slave::config::SlaveConfig;
+use teleop_slave::setup;
 use teleop_slave::site::SlaveSite;
 
 #[derive(Parser)]
@@ -49,6 +49,20 @@ enum Cmd {
         #[arg(long, value_name = "CALIB.json")]
         out: std::path::PathBuf,
     },
+    /// Identify the tool: train a compensation method on a data set and score it.
+    ///
+    /// Trains `--method` on `--train`, scores it on the training and `--test` files
+    /// (prediction − raw reading: per-axis RMSE by seed 000 eq. 9, ε̄ by eq. 10, the overall
+    /// sum of Tables 2–3, Euclidean error mean ± std and max of seed 003 Table I; for narx,
+    /// seed 002's RMSE and slope open and closed loop), prints training and inference times
+    /// and writes the model as versioned JSON for `teleop-slave run`.
+    #[command(after_help = "Examples:\n  \
+        teleop-sim dataset free-motion --out fm.csv\n  \
+        teleop-sim dataset free-motion --part test --out fm-test.csv\n  \
+        teleop-slave identify --method ann --train fm.csv --test fm-test.csv --out ann.json\n  \
+        teleop-slave identify --method ann --sweep --train fm.csv --test fm-test.csv --max-rows 4000\n  \
+        teleop-slave identify --method all --train fm.csv --test fm-test.csv --out fm-model.json")]
+    Identify(teleop_slave::offline::identify_cmd::IdentifyArgs),
 }
 
 fn main() -> Result<()> {
@@ -58,14 +72,21 @@ fn main() -> Result<()> {
             teleop_slave::offline::calibrate_cmd::run(&data, &out)?;
             return Ok(());
         }
+        Cmd::Identify(args) => {
+            teleop_slave::offline::identify_cmd::run(&args)?;
+            return Ok(());
+        }
     };
     let (mut cfg, _) = SlaveConfig::load(&args.config)?;
+    let robot = setup::robot(&args.config, &cfg.robot, &cfg.sensor)?;
+    let compensator = setup::compensator(&args.config, &cfg.compensation)?;
+    if let Some(m) = compensator.method() {
+        println!("tool compensation: {m} model");
+    }
     let started = start_site(Site::Slave, &args, &mut cfg.zenoh, &cfg.keys, &cfg.site)?;
-    let robot = match &cfg.robot {
-        RobotSection::SpringWall(c) => SpringWallRobot::new(c.clone()),
-    };
     let (s, m) = (&cfg.site, &cfg.mapping);
-    let site = SlaveSite::new(robot, started.link, s.rate_hz, s.status_hz, m, &cfg.safety);
+    let site = SlaveSite::new(robot, started.link, s.rate_hz, s.status_hz, m, &cfg.safety)
+        .with_compensator(compensator);
     run_process(
         site,
         started.clock,

@@ -1,6 +1,6 @@
 //! The slave site: robot, force sensor, link and core glued into one tick.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use teleop_shared::hw::{ToolPoseActuator, ToolPoseSensor, ToolState, WrenchReading, WrenchSensor};
 use teleop_shared::math::Iso;
 use teleop_shared::msg::{Command, FaultFlags, Feedback, FeedbackFlags, Site, Wrench};
@@ -11,6 +11,7 @@ use teleop_shared::site_io::{SafetySnapshot, SiteIo};
 use teleop_shared::time::secs_to_ns;
 use teleop_shared::transport::{Presence, SiteLink};
 
+use crate::compensation::Compensator;
 use crate::config::MappingSection;
 use crate::core::{SlaveCore, SlaveCoreConfig, SlaveInput, SlaveOutput};
 use teleop_shared::config::SafetySection;
@@ -23,7 +24,9 @@ const CONTACT_N: f64 = 0.1;
 pub struct SlaveTrace {
     /// Tool state read.
     pub tool: ToolState,
-    /// Wrench read.
+    /// Raw sensor reading (sensor frame).
+    pub raw: WrenchReading,
+    /// Interaction wrench after compensation (base frame): what the feedback carries.
     pub wrench: WrenchReading,
     /// Core output.
     pub output: SlaveOutput,
@@ -35,6 +38,8 @@ pub struct SlaveSite<R, L: SiteLink> {
     robot: R,
     io: SiteIo<L>,
     dt: f64,
+    compensator: Compensator,
+    last_ns: Option<u64>,
     device_errors: u64,
     last: Option<SlaveTrace>,
 }
@@ -73,9 +78,27 @@ where
                 secs_to_ns(1.0 / status_hz),
             ),
             dt: 1.0 / rate_hz,
+            compensator: Compensator::rotation_only(UnitQuaternion::identity()),
+            last_ns: None,
             device_errors: 0,
             last: None,
         }
+    }
+
+    /// The site with `compensator` turning raw readings into interaction wrenches (the
+    /// default only passes the reading on, sensor frame = flange frame).
+    pub fn with_compensator(mut self, compensator: Compensator) -> Self {
+        self.compensator = compensator;
+        self
+    }
+
+    /// The raw reading compensated for the period since the previous tick.
+    fn compensate(&mut self, raw: &WrenchReading, tool: &ToolState, now_ns: u64) -> WrenchReading {
+        let dt = self
+            .last_ns
+            .map_or(self.dt, |t| now_ns.saturating_sub(t) as f64 * 1e-9);
+        self.last_ns = Some(now_ns);
+        self.compensator.step(raw, &tool.pose, dt).interaction
     }
 
     fn read_robot(&mut self, now_ns: u64) -> (ToolState, WrenchReading) {
@@ -102,7 +125,8 @@ where
         let cmd = self.io.drain_control::<Command>();
         self.io.drain_status();
         let presence = self.io.presence();
-        let (tool, wrench) = self.read_robot(now_ns);
+        let (tool, raw) = self.read_robot(now_ns);
+        let wrench = self.compensate(&raw, &tool, now_ns);
         let input = SlaveInput {
             tool: &tool,
             command: cmd.as_ref().map(|r| (&r.msg, r.received_ns)),
@@ -129,6 +153,7 @@ where
         }
         self.last = Some(SlaveTrace {
             tool,
+            raw,
             wrench,
             output: out,
         });
@@ -150,6 +175,11 @@ where
         }
         let force_n = self.last.map_or(0.0, |t| t.wrench.force.norm());
         SafetySnapshot::new(faults, presence, self.core.trips(), force_n)
+    }
+
+    /// The robot (and its sensor).
+    pub fn robot(&self) -> &R {
+        &self.robot
     }
 
     /// The latest tick's tool, wrench and output.

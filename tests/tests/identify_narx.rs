@@ -136,6 +136,17 @@ fn narx_predicts_the_needle_force_closed_loop_on_unseen_cycles() {
         model.report.stop,
         model.report.validation.map(|v| v.best_iteration)
     );
+    for s in &model.closed_loop {
+        println!(
+            "closed loop {:?}: {} it, {:?}, cost {:.3} -> {:.3}, val {:?}",
+            s.horizon,
+            s.report.iterations,
+            s.report.stop,
+            s.report.initial_cost,
+            s.report.final_cost,
+            s.report.validation
+        );
+    }
     let (held_m, held_base) = closed_loop(&model, &train_all[held..], &train_norms[held..]);
     let (test_m, test_base) = closed_loop(&model, &test, &test_norms);
     show("held-out cycles, closed loop", &held_m);

@@ -11,8 +11,11 @@
 //! - [`spring_wall::SpringWallRobot`]: a Cartesian robot whose servo tracks the commanded
 //!   tool pose, with a compliant wall it presses into and a wrench sensor that reads the
 //!   contact force.
+//! - [`instrumented::InstrumentedRobot`]: that robot carrying a simulated force/torque
+//!   sensor and tool ([`sensor`]), so the slave reads a raw wrench to compensate.
 
 pub mod devices;
+pub mod instrumented;
 pub mod integrate;
 pub mod operator;
 pub mod robots;

@@ -22,6 +22,9 @@ use crate::integrate::Stepper;
 fn d_start() -> [f64; 3] {
     [0.4, 0.0, 0.3]
 }
+fn d_rpy() -> [f64; 3] {
+    [0.0; 3]
+}
 fn d_wall_point() -> [f64; 3] {
     [0.4, 0.0, 0.28]
 }
@@ -48,6 +51,10 @@ pub struct SpringWallConfig {
     /// Initial tool position (m, robot base frame).
     #[serde(default = "d_start")]
     pub start: [f64; 3],
+    /// Initial tool orientation, roll-pitch-yaw (degrees, base frame); `[180, 0, 0]` points
+    /// the tool's z axis down.
+    #[serde(default = "d_rpy")]
+    pub start_rpy_deg: [f64; 3],
     /// A point of the wall plane (m).
     #[serde(default = "d_wall_point")]
     pub wall_point: [f64; 3],
@@ -72,6 +79,7 @@ impl Default for SpringWallConfig {
     fn default() -> Self {
         Self {
             start: d_start(),
+            start_rpy_deg: d_rpy(),
             wall_point: d_wall_point(),
             wall_normal: d_normal(),
             wall_stiffness_n_per_m: d_k_wall(),
@@ -99,6 +107,7 @@ impl SpringWallConfig {
         }
         for (k, v) in [
             ("start", self.start),
+            ("start_rpy_deg", self.start_rpy_deg),
             ("wall_point", self.wall_point),
             ("wall_normal", self.wall_normal),
         ] {
@@ -130,18 +139,29 @@ impl SpringWallRobot {
     pub fn new(cfg: SpringWallConfig) -> Self {
         let x = Vector3::from(cfg.start);
         let normal = Vector3::from(cfg.wall_normal).normalize();
+        let [r, p, y] = cfg.start_rpy_deg.map(f64::to_radians);
+        let rotation = UnitQuaternion::from_euler_angles(r, p, y);
         Self {
             normal,
             stepper: Stepper::new(250_000),
             x,
             v: Vector3::zeros(),
-            rotation: UnitQuaternion::identity(),
+            rotation,
             target: Iso {
                 position: x,
-                rotation: UnitQuaternion::identity(),
+                rotation,
             },
             cfg,
         }
+    }
+
+    /// The tool's acceleration now (m/s², base frame): the servo, damping and contact
+    /// forces over the mass.
+    pub fn acceleration(&self) -> Vector3<f64> {
+        let (k, m) = (self.cfg.servo_stiffness_n_per_m, self.cfg.mass_kg);
+        let d = 2.0 * (k * m).sqrt();
+        let f = self.contact_force(&self.x, &self.v);
+        (k * (self.target.position - self.x) - d * self.v + f) / m
     }
 
     /// Contact force at position `x` moving at `v` (never pulls).
@@ -158,11 +178,8 @@ impl SpringWallRobot {
     fn advance(&mut self, now_ns: u64) {
         let n = self.stepper.steps_to(now_ns);
         let dt = self.stepper.dt();
-        let (k, m) = (self.cfg.servo_stiffness_n_per_m, self.cfg.mass_kg);
-        let d = 2.0 * (k * m).sqrt();
         for _ in 0..n {
-            let f = self.contact_force(&self.x, &self.v);
-            let a = (k * (self.target.position - self.x) - d * self.v + f) / m;
+            let a = self.acceleration();
             self.v += a * dt;
             self.x += self.v * dt;
         }

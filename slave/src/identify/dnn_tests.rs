@@ -1,5 +1,6 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
+use super::training::{Data, Scratch};
 use super::*;
 
 /// Uniform in [−s, s)³.
@@ -198,7 +199,7 @@ fn json_round_trip_predicts_identically() {
 }
 
 #[test]
-fn refusals_name_what_is_wrong() {
+fn data_refusals_name_the_sample_and_the_value() {
     let data = samples(50, 6, 0.0);
     let cfg = DnnConfig::default();
     assert_eq!(
@@ -225,6 +226,12 @@ fn refusals_name_what_is_wrong() {
             .contains("sample 7: the linear acceleration"),
         "{err}"
     );
+}
+
+#[test]
+fn setting_refusals_name_the_setting() {
+    let data = samples(50, 6, 0.0);
+    let cfg = DnnConfig::default();
     let none = DnnConfig {
         hidden: vec![],
         ..cfg.clone()

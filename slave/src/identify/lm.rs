@@ -25,7 +25,18 @@
 //! the parameters of the best validation cost.
 
 use nalgebra::{DMatrix, DVector};
-use serde::{Deserialize, Serialize};
+
+#[path = "lm_options.rs"]
+mod options;
+#[path = "lm_report.rs"]
+mod report;
+#[path = "lm_validation.rs"]
+mod validation;
+
+pub use options::LmOptions;
+pub use report::{LmError, LmOutcome, LmReport, StopReason, ValidationReport};
+use validation::Validation;
+pub use validation::ValidationFn;
 
 /// A least-squares problem, given block by block: block b (a sample) has
 /// [`Problem::block_rows`] residual rows.
@@ -51,133 +62,6 @@ pub trait Problem {
         false
     }
 }
-
-/// Settings of the solver; the defaults are MATLAB `trainlm`'s where it has one.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LmOptions {
-    /// Initial damping μ (0.001).
-    pub mu_initial: f64,
-    /// Factor applied to μ after a successful step (0.1).
-    pub mu_decrease: f64,
-    /// Factor applied to μ after a failed step (10).
-    pub mu_increase: f64,
-    /// Lower bound of μ (1e-20).
-    pub mu_min: f64,
-    /// Upper bound of μ: above it the solver stops (1e10).
-    pub mu_max: f64,
-    /// Largest number of iterations (accepted steps) (1000).
-    pub max_iterations: usize,
-    /// Stop when `‖Jᵀr‖∞` is at or below this (1e-7).
-    pub gradient_tolerance: f64,
-    /// Stop when `‖δ‖ ≤ step_tolerance · (‖p‖ + step_tolerance)` (1e-12).
-    pub step_tolerance: f64,
-    /// Stop when the cost `½ Σ r²` is at or below this (0).
-    pub cost_goal: f64,
-    /// Consecutive validation failures that stop the solver (6, seed 000); 0 never stops.
-    pub max_validation_failures: usize,
-}
-
-impl Default for LmOptions {
-    fn default() -> Self {
-        Self {
-            mu_initial: 1e-3,
-            mu_decrease: 0.1,
-            mu_increase: 10.0,
-            mu_min: 1e-20,
-            mu_max: 1e10,
-            max_iterations: 1000,
-            gradient_tolerance: 1e-7,
-            step_tolerance: 1e-12,
-            cost_goal: 0.0,
-            max_validation_failures: 6,
-        }
-    }
-}
-
-/// Why the solver stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StopReason {
-    /// `‖Jᵀr‖∞` reached the gradient tolerance.
-    Gradient,
-    /// The accepted step was below the step tolerance.
-    StepSize,
-    /// The cost reached the goal.
-    CostGoal,
-    /// The iteration limit was reached.
-    MaxIterations,
-    /// μ exceeded `mu_max` without finding a step that lowers the cost.
-    DampingLimit,
-    /// `max_validation_failures` consecutive iterations did not improve the validation cost.
-    ValidationFailures,
-}
-
-/// The validation history of a run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ValidationReport {
-    /// Best validation cost seen (the value at the returned parameters).
-    pub best_cost: f64,
-    /// Iteration at which it was reached (0: the starting parameters).
-    pub best_iteration: usize,
-    /// Consecutive failures when the solver stopped.
-    pub failures: usize,
-}
-
-/// What a run did.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LmReport {
-    /// Accepted steps taken.
-    pub iterations: usize,
-    /// Cost `½ Σ r²` at the start.
-    pub initial_cost: f64,
-    /// Cost `½ Σ r²` at the returned parameters.
-    pub final_cost: f64,
-    /// `‖Jᵀr‖∞` at the last point where the normal equations were formed.
-    pub gradient_norm: f64,
-    /// Damping μ when the solver stopped.
-    pub mu: f64,
-    /// Why it stopped.
-    pub stop: StopReason,
-    /// The validation history, when a validation callback was given.
-    pub validation: Option<ValidationReport>,
-}
-
-/// The result: the parameters and the report.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LmOutcome {
-    /// The parameters found (with validation: those of the best validation cost).
-    pub params: Vec<f64>,
-    /// What the run did.
-    pub report: LmReport,
-}
-
-/// Why the solver could not run.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum LmError {
-    /// The starting point has the wrong number of parameters.
-    #[error("the starting point has {found} parameters, the problem {expected}")]
-    Dimension {
-        /// Parameters given.
-        found: usize,
-        /// Parameters the problem has.
-        expected: usize,
-    },
-    /// The problem has no residual rows or no parameters.
-    #[error("the problem has no residuals or no parameters")]
-    Empty,
-    /// The cost or the Jacobian is not finite at a point the solver reached.
-    #[error("the {what} is not finite at iteration {iteration}")]
-    NonFinite {
-        /// "cost" or "Jacobian".
-        what: &'static str,
-        /// Iteration (0: the starting point).
-        iteration: usize,
-    },
-}
-
-/// A validation callback: the validation cost (lower is better) at some parameters.
-pub type ValidationFn<'a> = dyn FnMut(&[f64]) -> f64 + 'a;
 
 /// Minimises `½ Σ r(p)²` from `p0` (see the module documentation).
 pub fn minimise<P: Problem + ?Sized>(
@@ -282,50 +166,6 @@ fn damped_step(normal: &Normal, mu: f64) -> Option<DVector<f64>> {
     let chol = a.cholesky()?;
     let step = chol.solve(&(-&normal.jtr));
     step.iter().all(|x| x.is_finite()).then_some(step)
-}
-
-/// The validation state: the callback, the best cost and its parameters.
-struct Validation<'a> {
-    f: &'a mut ValidationFn<'a>,
-    best: f64,
-    best_p: Vec<f64>,
-    best_iteration: usize,
-    failures: usize,
-}
-
-impl<'a> Validation<'a> {
-    fn new(f: &'a mut ValidationFn<'a>, p0: &[f64]) -> Self {
-        let best = f(p0);
-        Self {
-            f,
-            best: if best.is_nan() { f64::INFINITY } else { best },
-            best_p: p0.to_vec(),
-            best_iteration: 0,
-            failures: 0,
-        }
-    }
-
-    /// Scores `p` after iteration `it`; true when the failures reach `max` (> 0). As in
-    /// `trainlm`, a lower cost resets the count, an equal one leaves it, a higher (or
-    /// non-finite) one adds a failure.
-    fn check(&mut self, p: &[f64], it: usize, max: usize) -> bool {
-        let v = (self.f)(p);
-        if v < self.best {
-            (self.best, self.best_iteration, self.failures) = (v, it, 0);
-            self.best_p.copy_from_slice(p);
-        } else if v != self.best {
-            self.failures += 1;
-        }
-        max > 0 && self.failures >= max
-    }
-
-    fn report(&self) -> ValidationReport {
-        ValidationReport {
-            best_cost: self.best,
-            best_iteration: self.best_iteration,
-            failures: self.failures,
-        }
-    }
 }
 
 /// One damped step from `p`: raises μ until the cost decreases. Returns the new point and

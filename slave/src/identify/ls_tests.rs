@@ -200,7 +200,7 @@ fn one_orientation_or_two_gravity_directions_are_refused_by_name() {
 }
 
 #[test]
-fn short_non_finite_weightless_and_inconsistent_inputs_are_refused() {
+fn short_non_finite_and_inconsistent_inputs_are_refused() {
     let m = FtModel::new(&cfg());
     let mut data = poses(&m, 0..6, |_| 0.0);
     assert_eq!(
@@ -238,6 +238,10 @@ fn short_non_finite_weightless_and_inconsistent_inputs_are_refused() {
             what: "torque"
         })
     );
+}
+
+#[test]
+fn a_weightless_tool_is_refused() {
     let mut light = cfg();
     (light.tool.mass_kg, light.tool.instrument) = (1e-13, None);
     let data = poses(&FtModel::new(&light), 0..6, |_| 0.0);

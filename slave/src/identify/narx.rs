@@ -1,35 +1,57 @@
-//! Seed 002 §3.1: the needle–tissue interaction force `F_r` from the instrument's proximal
+//! Seed 002 §3.2: the needle–tissue interaction force `F_r` from the instrument's proximal
 //! force sensor and the needle motor by a NARX (nonlinear autoregressive with exogenous
-//! inputs) recurrent network,
+//! inputs) recurrent network, seed 002 eq. 3,
 //!
-//! `ŷ(t) = f(u(t), u(t−1), …, u(t−d), y(t−1), …, y(t−d))`, `u = [f_x, f_y, f_z, θ, θ̇]`,
+//! `ŷ(t) = f(u(t), u(t−1), …, u(t−d), ŷ(t−1), …, ŷ(t−d))`, `u = [f_x, f_y, f_z, θ, θ̇]`,
 //!
-//! with `f` the one-hidden-layer `tansig` network of [`super::mlp`] (normalised inputs and
-//! output; the paper chose 15 hidden units and d = 2).
+//! with `f` eqs. 1–2: the one-hidden-layer `tansig` network of [`super::mlp`] (normalised
+//! inputs and output; the paper chose 15 hidden units and d = 2). The paper's eq. 3 starts
+//! at `u(t−1)`; the current sample `u(t)` is included here (it is available online).
 //!
 //! - **Regressor.** `[u(t), u(t−1), …, u(t−d), y(t−1), …, y(t−d)]`, `5 (d + 1) + d` values.
 //! - **Episodes.** The data come in insertion cycles ([`Cycle`]); delays never cross a
 //!   cycle: in each cycle the first regressor is at `t = d`, and the state restarts.
-//! - **Open loop (series-parallel) training.** The past outputs in the regressor are the
-//!   MEASURED ones, and the network is fitted by Levenberg–Marquardt ([`super::lm`],
-//!   analytic Jacobian) on the normalised output error.
+//! - **Training** (`narx_train.rs`), by Levenberg–Marquardt ([`super::lm`]) on the
+//!   normalised output error, analytic Jacobians: first **open loop** (series-parallel:
+//!   the past outputs in the regressor are the MEASURED ones), early-stopped on the
+//!   open-loop validation error; then **closed loop** (parallel: the network's own past
+//!   estimates fed back, the Jacobian by real-time recurrent learning), early-stopped on
+//!   the closed-loop validation error, since that is how the model is used.
 //! - **Validation.** Cycles 3, 7, 11, … (every [`VALIDATION_EVERY`]-th; the last cycle when
-//!   there are fewer) are held out. The validation cost is their open-loop error (as
-//!   MATLAB's series-parallel training; a closed-loop validation cost, tried first, rises
-//!   in the first iterations and stopped the training too early); training stops after
-//!   [`MAX_VALIDATION_FAILURES`] consecutive failures and keeps the best weights.
+//!   there are fewer) are held out; each stage stops after [`MAX_VALIDATION_FAILURES`]
+//!   consecutive failures and keeps its best weights.
 //! - **Closed loop (parallel) prediction.** The past outputs are the model's own
 //!   predictions; the first d outputs of a cycle are initialised from the MEASUREMENTS
-//!   (and returned unchanged as the first d predictions).
+//!   (and returned unchanged as the first d predictions). [`NarxEstimator`] is the same,
+//!   one sample at a time, for the online loop.
 //! - **Metrics** ([`evaluate`]): RMSE, error `ŷ − y` mean ± sample std, and the
 //!   least-squares regression `ŷ ≈ slope · y + intercept` (WITH intercept, as MATLAB's
-//!   regression plot from which seed 002 reports its slope 0.95).
+//!   regression plot from which seed 002 reports its slope 0.95) with its R.
+//!
+//! Seed 002's figures (§3.2, §6.2, Fig. 10): 8725 samples split 5672 / 1745 / 1308 into
+//! training, validation and test; hidden units 10–50 and delays 1–5 searched, 15 and 2
+//! chosen, training MSE 10⁻⁴; on unseen data the estimate's error is −0.01 ± 0.09 N, its
+//! RMSE 0.15 N and its regression slope 0.95.
 
 use serde::{Deserialize, Serialize};
 
-use super::lm::{self, LmError, LmOptions, LmReport, Problem};
-use super::metrics::{self, MetricsError};
-use super::mlp::{Mlp, Normaliser, Shape};
+use super::lm::LmReport;
+use super::mlp::Mlp;
+
+#[path = "narx_check.rs"]
+mod check;
+#[path = "narx_closed_loop.rs"]
+mod closed_loop;
+#[path = "narx_metrics.rs"]
+mod figures;
+#[path = "narx_stream.rs"]
+mod stream;
+#[path = "narx_train.rs"]
+mod train;
+
+pub use check::NarxError;
+pub use figures::{evaluate, NarxMetrics};
+pub use stream::NarxEstimator;
 
 /// Exogenous inputs per sample: `f_x, f_y, f_z` (N), `θ` (rad), `θ̇` (rad/s).
 pub const N_INPUTS: usize = 5;
@@ -37,8 +59,14 @@ pub const N_INPUTS: usize = 5;
 /// Every this-many-th cycle (the last of each group) is the validation set.
 pub const VALIDATION_EVERY: usize = 4;
 
-/// Consecutive validation failures that stop the training (MATLAB `trainlm`'s default).
+/// Consecutive validation failures that stop each training stage (MATLAB `trainlm`'s
+/// default).
 pub const MAX_VALIDATION_FAILURES: usize = 6;
+
+/// The simulation horizons (estimates per window, `None`: the whole cycle) of the
+/// closed-loop training stages, in order (module docs): 40 ms, 200 ms, 1 s at 200 Hz,
+/// then the parallel configuration proper.
+pub const CLOSED_LOOP_HORIZONS: [Option<usize>; 4] = [Some(8), Some(40), Some(200), None];
 
 /// Fewest cycles [`fit`] accepts: one to train on, one to validate on.
 pub const MIN_CYCLES: usize = 2;
@@ -84,7 +112,8 @@ pub fn split_cycles(inputs: &[[f64; N_INPUTS]], outputs: &[f64], cycle_id: &[f64
     cycles
 }
 
-/// Network size, delays and training budget.
+/// Network size, delays and training budget. The default is seed 002's network (15
+/// hidden units, d = 2) trained open then closed loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct NarxConfig {
     /// Hidden `tansig` units (seed 002: 15).
@@ -93,8 +122,19 @@ pub struct NarxConfig {
     pub delays: usize,
     /// Seed of the initial weights.
     pub seed: u64,
-    /// Largest number of Levenberg–Marquardt steps.
+    /// Largest number of open-loop (series-parallel) Levenberg–Marquardt steps.
     pub max_iterations: usize,
+}
+
+impl Default for NarxConfig {
+    fn default() -> Self {
+        Self {
+            hidden: 15,
+            delays: 2,
+            seed: 1,
+            max_iterations: 100,
+        }
+    }
 }
 
 /// A trained NARX model. Serialisable, e.g. as JSON.
@@ -104,8 +144,11 @@ pub struct NarxModel {
     pub net: Mlp,
     /// Delays d.
     pub delays: usize,
-    /// What the solver did (costs in normalised units, training set).
+    /// What the open-loop stage did (costs in normalised units, training set).
     pub report: LmReport,
+    /// What each closed-loop stage did (empty in files written before they existed).
+    #[serde(default)]
+    pub closed_loop: Vec<ClosedLoopStage>,
     /// Regressors (samples) trained on.
     pub train_samples: usize,
     /// Regressors (samples) validated on.
@@ -114,70 +157,15 @@ pub struct NarxModel {
     pub validation_cycles: Vec<usize>,
 }
 
-/// Why a NARX model cannot be trained on, or run on, the data given.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum NarxError {
-    /// The network was asked for no hidden unit.
-    #[error("the network needs at least one hidden unit")]
-    NoHiddenUnits,
-    /// The model was asked for no delay (it would not be recurrent).
-    #[error("a NARX model needs at least one delay")]
-    NoDelays,
-    /// Fewer cycles than training and validation need.
-    #[error("{found} cycles are too few: training and validation need {needed}")]
-    TooFewCycles {
-        /// Cycles given.
-        found: usize,
-        /// Cycles needed.
-        needed: usize,
-    },
-    /// A cycle's inputs and outputs differ in number.
-    #[error("cycle {cycle}: {inputs} inputs but {outputs} outputs")]
-    LengthMismatch {
-        /// 0-based cycle index.
-        cycle: usize,
-        /// Input samples.
-        inputs: usize,
-        /// Output samples.
-        outputs: usize,
-    },
-    /// A cycle is too short for the delays.
-    #[error("cycle {cycle} has {samples} samples; {delays} delays need at least {needed}")]
-    CycleTooShort {
-        /// 0-based cycle index.
-        cycle: usize,
-        /// Samples in it.
-        samples: usize,
-        /// Delays d.
-        delays: usize,
-        /// Samples needed (d + 1).
-        needed: usize,
-    },
-    /// A value is NaN or infinite.
-    #[error("cycle {cycle}, sample {index}: a non-finite value")]
-    NonFinite {
-        /// 0-based cycle index.
-        cycle: usize,
-        /// 0-based sample index in the cycle.
-        index: usize,
-    },
-    /// Fewer training regressors than the network has weights.
-    #[error("{found} training samples are too few for {needed} weights")]
-    TooFewSamples {
-        /// Training regressors.
-        found: usize,
-        /// Weights of the network.
-        needed: usize,
-    },
-    /// The targets are constant: the regression slope is undefined.
-    #[error("the targets are constant: no regression slope")]
-    ConstantTarget,
-    /// An error measure could not be computed.
-    #[error("metrics: {0}")]
-    Metrics(#[from] MetricsError),
-    /// The solver could not run.
-    #[error("Levenberg–Marquardt: {0}")]
-    Solver(#[from] LmError),
+/// One closed-loop training stage: its horizon and what the solver did (costs: the
+/// normalised simulation error of the training windows).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClosedLoopStage {
+    /// Estimates per simulation window; `None`: the whole cycle.
+    pub horizon: Option<usize>,
+    /// The solver's report (validation: the full closed-loop error of the validation
+    /// cycles).
+    pub report: LmReport,
 }
 
 /// Number of regressor values for `delays`: `5 (d + 1) + d`.
@@ -185,8 +173,8 @@ pub fn regressor_len(delays: usize) -> usize {
     N_INPUTS * (delays + 1) + delays
 }
 
-/// Writes the regressor at `t` (≥ d) of a cycle into `out`, the past outputs taken from
-/// `y` (measured or predicted, same cycle).
+/// Writes the regressor of seed 002 eq. 3 at `t` (≥ d) of a cycle into `out`, the past
+/// outputs taken from `y` (measured or predicted, same cycle).
 fn regressor(inputs: &[[f64; N_INPUTS]], y: &[f64], t: usize, d: usize, out: &mut [f64]) {
     let (u_part, y_part) = out.split_at_mut(N_INPUTS * (d + 1));
     for (k, chunk) in u_part.chunks_exact_mut(N_INPUTS).enumerate() {
@@ -195,69 +183,6 @@ fn regressor(inputs: &[[f64; N_INPUTS]], y: &[f64], t: usize, d: usize, out: &mu
     for (k, v) in y_part.iter_mut().enumerate() {
         *v = y[t - 1 - k];
     }
-}
-
-/// The open-loop regressors of every cycle (rows `t = d … len − 1`, flattened) and their
-/// measured targets. Delays never reach into another cycle.
-fn regressors(cycles: &[&Cycle], d: usize) -> (Vec<f64>, Vec<f64>) {
-    let len = regressor_len(d);
-    let (mut x, mut y) = (Vec::new(), Vec::new());
-    let mut row = vec![0.0; len];
-    for c in cycles {
-        for t in d..c.len() {
-            regressor(&c.inputs, &c.outputs, t, d, &mut row);
-            x.extend_from_slice(&row);
-            y.push(c.outputs[t]);
-        }
-    }
-    (x, y)
-}
-
-/// Checks one cycle for `d` delays (`index` names it in errors).
-fn check_cycle(c: &Cycle, index: usize, d: usize) -> Result<(), NarxError> {
-    if c.inputs.len() != c.outputs.len() {
-        return Err(NarxError::LengthMismatch {
-            cycle: index,
-            inputs: c.inputs.len(),
-            outputs: c.outputs.len(),
-        });
-    }
-    if c.len() <= d {
-        let (samples, needed) = (c.len(), d + 1);
-        return Err(NarxError::CycleTooShort {
-            cycle: index,
-            samples,
-            delays: d,
-            needed,
-        });
-    }
-    let finite =
-        |(u, y): (&[f64; N_INPUTS], &f64)| u.iter().all(|v| v.is_finite()) && y.is_finite();
-    match c.inputs.iter().zip(&c.outputs).position(|s| !finite(s)) {
-        Some(i) => Err(NarxError::NonFinite {
-            cycle: index,
-            index: i,
-        }),
-        None => Ok(()),
-    }
-}
-
-/// Checks the configuration and every cycle.
-fn check(cycles: &[Cycle], cfg: &NarxConfig) -> Result<(), NarxError> {
-    if cfg.hidden == 0 {
-        return Err(NarxError::NoHiddenUnits);
-    }
-    if cfg.delays == 0 {
-        return Err(NarxError::NoDelays);
-    }
-    if cycles.len() < MIN_CYCLES {
-        return Err(NarxError::TooFewCycles {
-            found: cycles.len(),
-            needed: MIN_CYCLES,
-        });
-    }
-    let each = |(i, c): (usize, &Cycle)| check_cycle(c, i, cfg.delays);
-    cycles.iter().enumerate().try_for_each(each)
 }
 
 /// Indices of the validation cycles (module docs).
@@ -272,97 +197,11 @@ pub fn validation_cycles(n: usize) -> Vec<usize> {
     }
 }
 
-/// The open-loop training set in normalised units, as an LM problem.
-struct NarxProblem {
-    shape: Shape,
-    z: Vec<f64>,
-    targets: Vec<f64>,
-}
-
-impl NarxProblem {
-    /// Normalises the flattened regressors `x` and targets `y` with the network's
-    /// normalisations.
-    fn new(shape: Shape, net: &Mlp, x: &[f64], y: &[f64]) -> Self {
-        let mut z = vec![0.0; x.len()];
-        for (zr, xr) in z
-            .chunks_exact_mut(shape.inputs)
-            .zip(x.chunks_exact(shape.inputs))
-        {
-            net.input.apply(xr, zr);
-        }
-        let targets = y
-            .iter()
-            .map(|v| (v - net.output.mean[0]) / net.output.std[0])
-            .collect();
-        Self { shape, z, targets }
-    }
-
-    fn row(&self, b: usize) -> &[f64] {
-        &self.z[b * self.shape.inputs..(b + 1) * self.shape.inputs]
-    }
-}
-
-impl Problem for NarxProblem {
-    fn n_params(&self) -> usize {
-        self.shape.n_params()
-    }
-
-    fn n_blocks(&self) -> usize {
-        self.targets.len()
-    }
-
-    fn block_rows(&self) -> usize {
-        1
-    }
-
-    fn residuals(&self, p: &[f64], b: usize, r: &mut [f64]) {
-        self.shape.weights(p).eval(self.row(b), r);
-        r[0] -= self.targets[b];
-    }
-
-    fn residuals_and_jacobian(&self, p: &[f64], b: usize, r: &mut [f64], jac: &mut [f64]) -> bool {
-        self.shape.weights(p).jacobian(self.row(b), r, jac);
-        r[0] -= self.targets[b];
-        true
-    }
-}
-
-/// The network at regressor `x` (physical units), `z` a scratch buffer as long as `x`.
-fn net_output(net: &Mlp, x: &[f64], z: &mut [f64]) -> f64 {
-    net.input.apply(x, z);
-    let mut y = [0.0];
-    net.weights().eval(z, &mut y);
-    net.output.invert(&mut y);
-    y[0]
-}
-
-/// Closed-loop predictions of one checked cycle (module docs).
-fn closed_loop(net: &Mlp, d: usize, c: &Cycle) -> Vec<f64> {
-    let mut y: Vec<f64> = c.outputs[..d].to_vec();
-    let (mut x, mut z) = (vec![0.0; regressor_len(d)], vec![0.0; regressor_len(d)]);
-    for t in d..c.len() {
-        regressor(&c.inputs, &y, t, d, &mut x);
-        y.push(net_output(net, &x, &mut z));
-    }
-    y
-}
-
-/// A network of `shape` normalised on the flattened regressors `x` and targets `y`,
-/// initial weights from `seed`.
-fn initial_network(shape: Shape, x: &[f64], y: &[f64], seed: u64) -> Mlp {
-    let rows: Vec<&[f64]> = x.chunks_exact(shape.inputs).collect();
-    let input = Normaliser::from_rows(&rows, shape.inputs);
-    let ys: Vec<[f64; 1]> = y.iter().map(|&v| [v]).collect();
-    let output = Normaliser::from_rows(&ys, 1);
-    Mlp::new(shape, input, output, seed)
-}
-
 /// Trains the NARX model of the module docs on `cycles` (training and validation cycles
-/// chosen by [`validation_cycles`]), open loop, with early stopping on the open-loop
-/// validation error.
+/// chosen by [`validation_cycles`]): open loop, then closed loop, each stage with early
+/// stopping on its own validation error.
 pub fn fit(cycles: &[Cycle], cfg: &NarxConfig) -> Result<NarxModel, NarxError> {
-    check(cycles, cfg)?;
-    let d = cfg.delays;
+    check::check(cycles, cfg)?;
     let val_idx = validation_cycles(cycles.len());
     let pick = |want: bool| -> Vec<&Cycle> {
         let keep = |(i, _): &(usize, &Cycle)| val_idx.contains(i) == want;
@@ -374,110 +213,62 @@ pub fn fit(cycles: &[Cycle], cfg: &NarxConfig) -> Result<NarxModel, NarxError> {
             .collect()
     };
     let (val, train) = (pick(true), pick(false));
-    let shape = Shape {
-        inputs: regressor_len(d),
-        hidden: cfg.hidden,
-        outputs: 1,
-    };
-    let (x, y) = regressors(&train, d);
-    if y.len() < shape.n_params() {
-        let needed = shape.n_params();
-        return Err(NarxError::TooFewSamples {
-            found: y.len(),
-            needed,
-        });
-    }
-    let mut net = initial_network(shape, &x, &y, cfg.seed);
-    let problem = NarxProblem::new(shape, &net, &x, &y);
-    let opts = LmOptions {
-        max_iterations: cfg.max_iterations,
-        max_validation_failures: MAX_VALIDATION_FAILURES,
-        ..LmOptions::default()
-    };
-    let (xv, yv) = regressors(&val, d);
-    let val_problem = NarxProblem::new(shape, &net, &xv, &yv);
-    let mut score = |p: &[f64]| lm::cost(&val_problem, p);
-    let out = lm::minimise_with_validation(&problem, &net.params(), &opts, &mut score)?;
-    net.set_params(&out.params);
+    let out = train::train(&train, &val, cfg)?;
     Ok(NarxModel {
-        net,
-        delays: d,
-        report: out.report,
-        train_samples: y.len(),
-        validation_samples: val.iter().map(|c| c.len() - d).sum(),
+        net: out.net,
+        delays: cfg.delays,
+        report: out.open_loop,
+        closed_loop: out.closed_loop,
+        train_samples: out.train_samples,
+        validation_samples: val.iter().map(|c| c.len() - cfg.delays).sum(),
         validation_cycles: val_idx,
     })
+}
+
+/// The network at regressor `x` (physical units), `z` a scratch buffer as long as `x`:
+/// seed 002 eqs. 1–2.
+fn net_output(net: &Mlp, x: &[f64], z: &mut [f64]) -> f64 {
+    net.input.apply(x, z);
+    let mut y = [0.0];
+    net.weights().eval(z, &mut y);
+    net.output.invert(&mut y);
+    y[0]
 }
 
 impl NarxModel {
     /// One-step-ahead (open-loop) predictions of a cycle: the past outputs are the
     /// measured ones. The first d values are the measurements.
     pub fn predict_open_loop(&self, cycle: &Cycle) -> Result<Vec<f64>, NarxError> {
+        self.predict(cycle, false)
+    }
+
+    /// Closed-loop (simulation) predictions of a cycle, seed 002 eq. 3 as used: the past
+    /// outputs are the model's own, the first d initialised from (and equal to) the
+    /// measurements.
+    pub fn predict_closed_loop(&self, cycle: &Cycle) -> Result<Vec<f64>, NarxError> {
+        self.predict(cycle, true)
+    }
+
+    /// The predictions of a cycle, the past outputs fed back (`closed`) or measured.
+    fn predict(&self, cycle: &Cycle, closed: bool) -> Result<Vec<f64>, NarxError> {
         let d = self.delays;
-        check_cycle(cycle, 0, d)?;
+        check::check_cycle(cycle, 0, d)?;
         let mut y: Vec<f64> = cycle.outputs[..d].to_vec();
         let (mut x, mut z) = (vec![0.0; regressor_len(d)], vec![0.0; regressor_len(d)]);
         for t in d..cycle.len() {
-            regressor(&cycle.inputs, &cycle.outputs, t, d, &mut x);
+            let past = if closed { &y[..] } else { &cycle.outputs[..] };
+            regressor(&cycle.inputs, past, t, d, &mut x);
             y.push(net_output(&self.net, &x, &mut z));
         }
         Ok(y)
     }
 
-    /// Closed-loop (simulation) predictions of a cycle: the past outputs are the model's
-    /// own, the first d initialised from (and equal to) the measurements.
-    pub fn predict_closed_loop(&self, cycle: &Cycle) -> Result<Vec<f64>, NarxError> {
-        check_cycle(cycle, 0, self.delays)?;
-        Ok(closed_loop(&self.net, self.delays, cycle))
+    /// A streaming closed-loop estimator of this model, for the online loop: one
+    /// [`NarxEstimator::step`] per sample gives what [`NarxModel::predict_closed_loop`]
+    /// gives for the whole cycle. Starts from zero outputs (see [`NarxEstimator`]).
+    pub fn estimator(&self) -> NarxEstimator {
+        NarxEstimator::new(self.net.clone(), self.delays)
     }
-}
-
-/// Seed 002's figures of a prediction against its target.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct NarxMetrics {
-    /// Root-mean-square error (seed 002: 0.15 N).
-    pub rmse: f64,
-    /// Mean of the error `ŷ − y` (seed 002: −0.01 N).
-    pub error_mean: f64,
-    /// Sample standard deviation (n − 1) of the error (seed 002: 0.09 N).
-    pub error_std: f64,
-    /// Slope m of the least-squares fit `ŷ ≈ m y + b` (seed 002: 0.95).
-    pub slope: f64,
-    /// Intercept b of that fit.
-    pub intercept: f64,
-    /// Number of samples n.
-    pub samples: usize,
-}
-
-/// RMSE, error mean ± std and the regression of `predicted` on `target` (with intercept).
-pub fn evaluate(predicted: &[f64], target: &[f64]) -> Result<NarxMetrics, NarxError> {
-    let rmse = metrics::rmse(predicted, target)?;
-    let n = predicted.len() as f64;
-    let e: Vec<f64> = predicted.iter().zip(target).map(|(p, t)| p - t).collect();
-    let error_mean = e.iter().sum::<f64>() / n;
-    let var = e.iter().map(|v| (v - error_mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
-    let (mp, mt) = (
-        predicted.iter().sum::<f64>() / n,
-        target.iter().sum::<f64>() / n,
-    );
-    let stt: f64 = target.iter().map(|t| (t - mt).powi(2)).sum();
-    if stt <= 0.0 {
-        return Err(NarxError::ConstantTarget);
-    }
-    let spt: f64 = predicted
-        .iter()
-        .zip(target)
-        .map(|(p, t)| (p - mp) * (t - mt))
-        .sum();
-    let slope = spt / stt;
-    Ok(NarxMetrics {
-        rmse,
-        error_mean,
-        error_std: var.sqrt(),
-        slope,
-        intercept: mp - slope * mt,
-        samples: predicted.len(),
-    })
 }
 
 #[cfg(test)]

@@ -1,4 +1,6 @@
+use super::train::regressors;
 use super::*;
+use crate::identify::metrics;
 use crate::identify::mlp::SplitMix64;
 
 /// `y(t) = 0.8 y(t−1) + 0.5 u₀(t) + 0.3 tanh(2 u₁(t))`: first-order, with a nonlinear

@@ -9,7 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::calibration::{calibrate, Calibration, CalibrationError, ForcePair};
 use super::data::{DataError, DataTable};
@@ -40,6 +40,14 @@ pub enum CalibrateError {
         line: usize,
         /// Its norm.
         norm: f64,
+    },
+    /// A calibration file could not be parsed or is not one this build reads.
+    #[error("{}: {reason}", path.display())]
+    BadFile {
+        /// File named.
+        path: PathBuf,
+        /// What is wrong, with the line and column where the parser gives them.
+        reason: String,
     },
     /// The output could not be written.
     #[error("writing {}: {source}", path.display())]
@@ -88,6 +96,46 @@ fn pairs(t: &DataTable) -> Result<(Vec<ForcePair>, bool), CalibrateError> {
         out.push((f, Vector3::new(sx[i], sy[i], sz[i])));
     }
     Ok((out, quat.is_some()))
+}
+
+/// The fields of a calibration file that its users read.
+#[derive(Debug, Deserialize)]
+struct CalibrationHead {
+    format: String,
+    version: u32,
+    sensor_in_flange: [f64; 4],
+}
+
+/// Reads a calibration file written by [`run`] and returns the sensor frame in the flange
+/// frame, `R_FS`.
+pub fn load_rotation(path: &Path) -> Result<UnitQuaternion<f64>, CalibrateError> {
+    let bad = |reason: String| CalibrateError::BadFile {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    let head: CalibrationHead = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    if head.format != "teleop-calibration" {
+        return Err(bad(format!(
+            "`format` is \"{}\", not \"teleop-calibration\"",
+            head.format
+        )));
+    }
+    if head.version != CALIBRATION_VERSION {
+        return Err(bad(format!(
+            "calibration file version {}; this build reads version {CALIBRATION_VERSION}",
+            head.version
+        )));
+    }
+    let [w, x, y, z] = head.sensor_in_flange;
+    let q = Quaternion::new(w, x, y, z);
+    if !(q.norm() - 1.0).abs().lt(&1e-3) {
+        return Err(bad(format!(
+            "`sensor_in_flange` has norm {:.4}, not a unit quaternion",
+            q.norm()
+        )));
+    }
+    Ok(UnitQuaternion::from_quaternion(q))
 }
 
 /// Runs the whole command: load, calibrate, print, write.

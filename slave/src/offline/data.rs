@@ -62,6 +62,8 @@ pub struct DataTable {
     path: PathBuf,
     header: Vec<String>,
     columns: Vec<Vec<f64>>,
+    /// The 1-based file line of each row.
+    lines: Vec<usize>,
 }
 
 impl DataTable {
@@ -86,9 +88,11 @@ impl DataTable {
             .map(String::from)
             .collect();
         let mut columns = vec![Vec::new(); header.len()];
+        let mut lines = Vec::new();
         for record in reader.records() {
             let record = record.map_err(malformed)?;
             let line = record.position().map_or(0, |p| p.line());
+            lines.push(line as usize);
             for (c, cell) in record.iter().enumerate() {
                 let v: f64 = cell
                     .parse()
@@ -113,7 +117,28 @@ impl DataTable {
             path: path.to_path_buf(),
             header,
             columns,
+            lines,
         })
+    }
+
+    /// At most `n` rows, taken evenly over the table (every row when it has no more);
+    /// [`DataTable::line_of`] still names the rows' lines in the file.
+    pub fn thinned(&self, n: usize) -> Self {
+        let rows = self.rows();
+        if n >= rows || n == 0 {
+            return self.clone();
+        }
+        let keep: Vec<usize> = (0..n).map(|k| k * rows / n).collect();
+        Self {
+            path: self.path.clone(),
+            header: self.header.clone(),
+            columns: self
+                .columns
+                .iter()
+                .map(|c| keep.iter().map(|&i| c[i]).collect())
+                .collect(),
+            lines: keep.iter().map(|&i| self.lines[i]).collect(),
+        }
     }
 
     /// The file it came from.
@@ -151,7 +176,7 @@ impl DataTable {
 
     /// 1-based file line of data row `row` (the header is line 1).
     pub fn line_of(&self, row: usize) -> usize {
-        row + 2
+        self.lines.get(row).copied().unwrap_or(row + 2)
     }
 }
 

@@ -1,0 +1,341 @@
+//! `teleop-slave identify`: trains a method (or every applicable one) on a training CSV,
+//! scores it on the training and testing CSVs, prints the papers' tables and writes each
+//! model as a versioned JSON file.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use nalgebra::UnitQuaternion;
+
+use super::calibrate_cmd::{self, CalibrateError};
+use super::data::{DataError, DataTable};
+use super::methods::{self, Method, MethodError, Settings, EVERY_METHOD};
+use super::scores;
+use super::sweep;
+use super::table::{self, MethodResult};
+use crate::tool_model::{ModelFile, ModelFileError, OrientationFrame};
+
+/// What the `qw..qz` columns of the data are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FrameArg {
+    /// The data set's JSON beside the CSV decides (`static-poses` gives the sensor frame,
+    /// every other kind the flange's); without it, the flange.
+    Auto,
+    /// The robot flange in the base frame.
+    Flange,
+    /// The sensor frame in the base frame.
+    Sensor,
+}
+
+/// The options of `teleop-slave identify`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct IdentifyArgs {
+    /// The method; `all` runs every method whose columns the training file has.
+    #[arg(long, value_enum)]
+    pub method: Method,
+    /// Training data (CSV, the columns of `teleop-sim dataset`).
+    #[arg(long, value_name = "FILE.csv")]
+    pub train: PathBuf,
+    /// Testing data, scored but never trained on.
+    #[arg(long, value_name = "FILE.csv")]
+    pub test: Option<PathBuf>,
+    /// Where to write the model; with `--method all`, one file per method, named
+    /// `MODEL.<method>.json`; with `--sweep`, the network of lowest testing ε̄ (training ε̄
+    /// without a testing file).
+    #[arg(long, value_name = "MODEL.json", required_unless_present = "sweep")]
+    pub out: Option<PathBuf>,
+    /// Hidden units (ann: 30, narx: 15) or width of each of dnn's three layers (8).
+    #[arg(long, value_name = "N")]
+    pub hidden: Option<usize>,
+    /// Seed 000 Table 1: train `ann` with 2, 4, 8, 10, 15, 20, 30, 40 and 50 hidden units
+    /// (or `--neurons`) and print the training and testing ε̄ of each.
+    #[arg(long)]
+    pub sweep: bool,
+    /// The hidden sizes of `--sweep`, comma-separated.
+    #[arg(long, value_delimiter = ',', value_name = "N,N,…")]
+    pub neurons: Option<Vec<usize>>,
+    /// Train on at most this many rows, taken evenly over the training file.
+    #[arg(long, value_name = "N")]
+    pub max_rows: Option<usize>,
+    /// A calibration from `teleop-slave calibrate`: flange orientations are turned into
+    /// sensor orientations for ls, inertial and dnn.
+    #[arg(long, value_name = "CALIB.json")]
+    pub calibration: Option<PathBuf>,
+    /// What the data's `qw..qz` columns are.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub orientation: FrameArg,
+    /// Mass of seed 001's translating instrument (kg), for its eqs. 22–25.
+    #[arg(long, default_value_t = 0.0, value_name = "KG")]
+    pub instrument_mass: f64,
+    /// Seed of the networks' initial weights and splits.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Largest number of Levenberg–Marquardt steps (ann, narx).
+    #[arg(long, default_value_t = 500, value_name = "N")]
+    pub max_iterations: usize,
+    /// Also write every figure printed as JSON.
+    #[arg(long, value_name = "REPORT.json")]
+    pub report_json: Option<PathBuf>,
+}
+
+/// Why `identify` failed.
+#[derive(Debug, thiserror::Error)]
+pub enum IdentifyError {
+    /// A data file was refused.
+    #[error(transparent)]
+    Data(#[from] DataError),
+    /// The calibration file was refused.
+    #[error(transparent)]
+    Calibration(#[from] CalibrateError),
+    /// A method failed on the data.
+    #[error("{method} on {}: {reason}", path.display())]
+    Method {
+        /// The method.
+        method: &'static str,
+        /// The file it was trained on or scored on.
+        path: PathBuf,
+        /// Why.
+        reason: MethodError,
+    },
+    /// The training file lacks a column the method reads.
+    #[error("{method} cannot run on {}: it has no `{column}` column (the method reads: {needs})", path.display())]
+    NotApplicable {
+        /// The method.
+        method: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// The first missing column.
+        column: &'static str,
+        /// Every column the method reads.
+        needs: String,
+    },
+    /// `all` found no method that could run on the file.
+    #[error("no method could run on {}", path.display())]
+    NothingApplicable {
+        /// The file.
+        path: PathBuf,
+    },
+    /// An option is wrong.
+    #[error("{0}")]
+    Usage(String),
+    /// A model or report file could not be written.
+    #[error(transparent)]
+    Write(#[from] ModelFileError),
+}
+
+/// The frame of the table's orientation columns.
+fn frame(arg: FrameArg, path: &Path) -> OrientationFrame {
+    match arg {
+        FrameArg::Flange => OrientationFrame::Flange,
+        FrameArg::Sensor => OrientationFrame::Sensor,
+        FrameArg::Auto => {
+            let kind = std::fs::read_to_string(path.with_extension("json"))
+                .ok()
+                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+                .and_then(|v| v.get("kind").and_then(|k| k.as_str()).map(String::from));
+            match kind.as_deref() {
+                Some("static-poses") => OrientationFrame::Sensor,
+                _ => OrientationFrame::Flange,
+            }
+        }
+    }
+}
+
+fn settings(a: &IdentifyArgs) -> Result<Settings, IdentifyError> {
+    if a.hidden == Some(0) {
+        return Err(IdentifyError::Usage("--hidden must be at least 1".into()));
+    }
+    if a.max_rows == Some(0) {
+        return Err(IdentifyError::Usage("--max-rows must be at least 1".into()));
+    }
+    if !(a.instrument_mass.is_finite() && a.instrument_mass >= 0.0) {
+        return Err(IdentifyError::Usage(format!(
+            "--instrument-mass must be a mass in kg (≥ 0), got {}",
+            a.instrument_mass
+        )));
+    }
+    let sensor_in_flange = match &a.calibration {
+        Some(p) => Some(calibrate_cmd::load_rotation(p)?),
+        None => None,
+    };
+    Ok(Settings {
+        frame: frame(a.orientation, &a.train),
+        sensor_in_flange,
+        hidden: a.hidden,
+        instrument_mass_kg: a.instrument_mass,
+        seed: a.seed,
+        max_iterations: a.max_iterations,
+        ..Settings::default()
+    })
+}
+
+/// The methods to run: the one asked for (checked against the columns), or every one
+/// `all` can run, with the skipped ones and why.
+fn plan(method: Method, t: &DataTable) -> Result<(Vec<Method>, Vec<String>), IdentifyError> {
+    let not_applicable = |m: Method, column| IdentifyError::NotApplicable {
+        method: m.name(),
+        path: t.path().to_path_buf(),
+        column,
+        needs: m.columns().join(", "),
+    };
+    if method != Method::All {
+        return match method.missing_column(t) {
+            Some(c) => Err(not_applicable(method, c)),
+            None => Ok((vec![method], Vec::new())),
+        };
+    }
+    let (mut run, mut skipped) = (Vec::new(), Vec::new());
+    for m in EVERY_METHOD {
+        match m.missing_column(t) {
+            Some(c) => skipped.push(format!("{} (no `{c}` column)", m.name())),
+            None => run.push(m),
+        }
+    }
+    if run.is_empty() {
+        return Err(IdentifyError::NothingApplicable {
+            path: t.path().to_path_buf(),
+        });
+    }
+    Ok((run, skipped))
+}
+
+/// The model path of `method` under `--out`.
+pub fn model_path(out: &Path, method: Method, all: bool) -> PathBuf {
+    if !all {
+        return out.to_path_buf();
+    }
+    let stem = out.file_stem().map_or("model".into(), |s| s.to_string_lossy());
+    out.with_file_name(format!("{stem}.{}.json", method.name()))
+}
+
+/// A spinner on standard error while `work` runs (hidden when it is not a terminal).
+pub fn with_spinner<T>(message: String, work: impl FnOnce() -> T) -> (T, Duration) {
+    let bar = ProgressBar::new_spinner();
+    if let Ok(style) = ProgressStyle::with_template("{spinner} {msg} [{elapsed}]") {
+        bar.set_style(style);
+    }
+    bar.set_message(message);
+    bar.enable_steady_tick(Duration::from_millis(120));
+    let started = Instant::now();
+    let out = work();
+    let took = started.elapsed();
+    bar.finish_and_clear();
+    (out, took)
+}
+
+fn run_method(
+    m: Method,
+    data: (&DataTable, Option<&DataTable>),
+    s: &Settings,
+    out: &Path,
+) -> Result<MethodResult, IdentifyError> {
+    let (train, test) = data;
+    let failed = |path: &Path| {
+        let path = path.to_path_buf();
+        move |reason| IdentifyError::Method {
+            method: m.name(),
+            path,
+            reason,
+        }
+    };
+    let msg = format!("training {} on {} rows", m.name(), train.rows());
+    let (model, took) = with_spinner(msg, || methods::train(m, train, s));
+    let model = model.map_err(failed(train.path()))?;
+    let (frame, rotate) = s.input_frame(m);
+    let rotate = rotate.as_ref();
+    let train_scores = scores::score(&model, train, rotate).map_err(failed(train.path()))?;
+    let test_scores = match test {
+        Some(t) => Some(scores::score(&model, t, rotate).map_err(failed(t.path()))?),
+        None => None,
+    };
+    let mut file = ModelFile::new(model, train.path(), train.rows());
+    file.orientation = frame;
+    file.sensor_in_flange = rotate.map(quat_array);
+    file.save(out)?;
+    Ok(MethodResult {
+        method: m.name().into(),
+        train_time_s: took.as_secs_f64(),
+        train: train_scores,
+        test: test_scores,
+    })
+}
+
+fn quat_array(q: &UnitQuaternion<f64>) -> [f64; 4] {
+    [q.w, q.i, q.j, q.k]
+}
+
+/// Runs the whole command; returns what it printed the tables of.
+pub fn run(a: &IdentifyArgs) -> Result<Vec<MethodResult>, IdentifyError> {
+    let s = settings(a)?;
+    let mut train = DataTable::load(&a.train)?;
+    if let Some(n) = a.max_rows {
+        train = train.thinned(n);
+    }
+    let test = a.test.as_deref().map(DataTable::load).transpose()?;
+    if a.sweep {
+        return sweep::run(a, &s, &train, test.as_ref()).map(|_| Vec::new());
+    }
+    let (plan, skipped) = plan(a.method, &train)?;
+    println!(
+        "{} rows from {} (orientation columns: {} frame{}){}",
+        train.rows(),
+        a.train.display(),
+        match s.frame {
+            OrientationFrame::Flange => "flange",
+            OrientationFrame::Sensor => "sensor",
+        },
+        s.sensor_in_flange
+            .map_or(String::new(), |_| ", calibration applied".into()),
+        test.as_ref().map_or(String::new(), |t| format!(
+            "; testing on {} rows from {}",
+            t.rows(),
+            t.path().display()
+        ))
+    );
+    if !skipped.is_empty() {
+        println!("skipped: {}", skipped.join(", "));
+    }
+    let all = a.method == Method::All;
+    let out = a
+        .out
+        .as_deref()
+        .ok_or_else(|| IdentifyError::Usage("--out MODEL.json is needed".into()))?;
+    let mut results = Vec::new();
+    for m in plan {
+        let path = model_path(out, m, all);
+        match run_method(m, (&train, test.as_ref()), &s, &path) {
+            Ok(r) => {
+                results.push(r);
+                println!("wrote {}", path.display());
+            }
+            // `all` runs what it can and says what it could not.
+            Err(IdentifyError::Method { method, reason, .. }) if all => {
+                println!("not run: {method}: {reason}");
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    if results.is_empty() {
+        return Err(IdentifyError::NothingApplicable {
+            path: a.train.clone(),
+        });
+    }
+    print!("{}", table::tool_table(&results));
+    print!("{}", table::narx_table(&results));
+    if let Some(p) = &a.report_json {
+        write_json(p, &results)?;
+    }
+    Ok(results)
+}
+
+/// Writes any serialisable value as pretty JSON.
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), IdentifyError> {
+    let io = |source| ModelFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let text = serde_json::to_string_pretty(value).map_err(|e| io(std::io::Error::other(e)))?;
+    std::fs::write(path, text + "\n").map_err(io)?;
+    Ok(())
+}
