@@ -149,6 +149,16 @@ fn narx_predicts_the_needle_force_closed_loop_on_unseen_cycles() {
     }
     let (held_m, held_base) = closed_loop(&model, &train_all[held..], &train_norms[held..]);
     let (test_m, test_base) = closed_loop(&model, &test, &test_norms);
+    if std::env::var("NARX_DBG").is_ok() {
+        for (i, c) in test.iter().enumerate() {
+            let p = model.predict_closed_loop(c).unwrap();
+            let m = narx::evaluate(&p[2..], &c.outputs[2..]).unwrap();
+            let (k, e) = p.iter().zip(&c.outputs).map(|(a, b)| (a - b).abs()).enumerate().fold((0, 0.0), |acc, (k, e)| if e > acc.1 { (k, e) } else { acc });
+            let dump: String = p.iter().zip(&c.outputs).zip(&c.inputs).map(|((a, b), u)| format!("{a},{b},{},{},{},{},{}\n", u[0], u[1], u[2], u[3], u[4])).collect();
+            std::fs::write(format!("/tmp/narxw/cyc{i}.csv"), dump).unwrap();
+            println!("test cycle {i}: n {} rmse {:.3} max err {:.3} at {k} (y {:.3}, yhat {:.3})", c.len(), m.rmse, e, c.outputs[k], p[k]);
+        }
+    }
     show("held-out cycles, closed loop", &held_m);
     show("held-out, |tool force|", &held_base);
     let test_open = open_loop(&model, &test);
