@@ -64,8 +64,16 @@ fn an_unknown_key_in_any_shipped_file_is_refused_with_its_line() {
 
 #[test]
 fn the_shipped_session_scenario_is_the_built_in_default() {
-    let s = Scenario::load(&workspace_root().join("config/session.toml")).unwrap();
-    assert_eq!(s, Scenario::default());
+    let path = workspace_root().join("config/session.toml");
+    let s = Scenario::load(&path).unwrap();
+    assert_eq!(s.file, path, "relative file names resolve against it");
+    assert_eq!(
+        Scenario {
+            file: Default::default(),
+            ..s
+        },
+        Scenario::default()
+    );
 }
 
 #[test]

@@ -141,7 +141,21 @@ fn open_loop_stage(
     val: &[&Cycle],
     cfg: &NarxConfig,
 ) -> Result<LmOutcome, NarxError> {
-    let problem = OpenLoop::new(net, x, y);
+    let mut xn = x.to_vec();
+    let frac: f64 = std::env::var("NARX_NOISE").ok().and_then(|v| v.parse().ok()).unwrap_or(0.0);
+    let shared = std::env::var("NARX_SHARED").is_ok();
+    if frac > 0.0 {
+        let mut rng = crate::identify::mlp::SplitMix64::new(cfg.seed ^ 0x5eed);
+        let mut gauss = || { let (a, b) = (rng.uniform().max(1e-300), rng.uniform()); (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos() };
+        let len = regressor_len(cfg.delays);
+        let first = super::N_INPUTS * (cfg.delays + 1);
+        let sd = frac * net.output.std[0];
+        for row in xn.chunks_exact_mut(len) {
+            let e = gauss() * sd;
+            for v in &mut row[first..] { *v += if shared { e } else { gauss() * sd }; }
+        }
+    }
+    let problem = OpenLoop::new(net, &xn, y);
     let (xv, yv) = regressors(val, cfg.delays);
     let val_problem = OpenLoop::new(net, &xv, &yv);
     let mut score = |p: &[f64]| lm::cost(&val_problem, p);
