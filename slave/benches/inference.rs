@@ -10,7 +10,7 @@
 
 use std::f64::consts::PI;
 use std::hint::black_box;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use criterion::{Criterion, Throughput};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -156,23 +156,32 @@ struct Models {
     narx: NarxModel,
 }
 
-/// Fits every model on its synthetic data set (a second or so in all).
+/// Runs `f` and prints how long it took (the fits are not what is measured).
+fn timed<T>(what: &str, f: impl FnOnce() -> T) -> T {
+    let t0 = Instant::now();
+    let out = f();
+    eprintln!("fitted {what} in {:.2?}", t0.elapsed());
+    out
+}
+
+/// Fits every model on its synthetic data set.
 fn fit_all(rng: &mut SplitMix64) -> Models {
     let (q, f) = free_motion(300, rng);
-    let cf = cf::fit(&q, &f, &CfOptions::default()).unwrap().params;
-    let ann = ann::fit(&q, &f, 20, 1, 150).unwrap();
-    let ls = ls::identify(&static_poses(30, rng), &LsConfig::default()).unwrap();
-    let motion = dynamic_motion(600, rng);
-    let inertial = inertial::identify(&motion, &InertialConfig::default()).unwrap();
-    let dnn = dnn::fit(&motion, &DnnConfig::default()).unwrap();
-    let narx = narx::fit(&needle_cycles(6, 100, rng), &NarxConfig::default()).unwrap();
+    let (poses, motion) = (static_poses(30, rng), dynamic_motion(600, rng));
+    let cycles = needle_cycles(6, 100, rng);
     Models {
-        cf,
-        ann,
-        ls,
-        inertial,
-        dnn,
-        narx,
+        cf: timed("cf", || {
+            cf::fit(&q, &f, &CfOptions::default()).unwrap().params
+        }),
+        ann: timed("ann", || ann::fit(&q, &f, 20, 1, 150).unwrap()),
+        ls: timed("ls", || ls::identify(&poses, &LsConfig::default()).unwrap()),
+        inertial: timed("inertial", || {
+            inertial::identify(&motion, &InertialConfig::default()).unwrap()
+        }),
+        dnn: timed("dnn", || dnn::fit(&motion, &DnnConfig::default()).unwrap()),
+        narx: timed("narx", || {
+            narx::fit(&cycles, &NarxConfig::default()).unwrap()
+        }),
     }
 }
 

@@ -15,6 +15,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use teleop_sim::dataset::{self, Kind, Options, Part};
 use teleop_slave::identify::dnn::{self, DnnConfig};
 use teleop_slave::identify::inertial::{self, InertialConfig, MotionSample, MotionState};
+use teleop_slave::identify::ls::{self, LsConfig, StaticSample};
 use teleop_slave::identify::metrics::{self, WrenchErrors};
 use teleop_slave::offline::data::DataTable;
 use teleop_tests::scratch;
@@ -111,6 +112,26 @@ fn the_network_matches_or_beats_the_inertial_model_on_dynamic_motion() {
         .collect();
     let inertial_err = metrics::wrench_errors(&inertial_pred, &truth).unwrap();
 
+    // Seed 001's static least squares on the same samples: gravity and offsets only.
+    let still: Vec<StaticSample> = train
+        .iter()
+        .map(|m| StaticSample {
+            orientation: m.state.orientation,
+            insertion_m: 0.0,
+            force: m.force,
+            torque: m.torque,
+        })
+        .collect();
+    let static_model = ls::identify(&still, &LsConfig::default()).unwrap();
+    let ls_pred: Vec<[f64; 6]> = test
+        .iter()
+        .map(|s| {
+            let w = static_model.predict(&s.state.orientation, 0.0);
+            [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
+        })
+        .collect();
+    let ls_err = metrics::wrench_errors(&ls_pred, &truth).unwrap();
+
     let t0 = Instant::now();
     let net = dnn::fit(&train, &DnnConfig::default()).unwrap();
     let elapsed = t0.elapsed();
@@ -125,8 +146,10 @@ fn the_network_matches_or_beats_the_inertial_model_on_dynamic_motion() {
         r.best_epoch
     );
     println!("test       force [N] mean ± std   max   torque [N·m] mean ± std   max");
+    row("ls", &ls_err);
     row("inertial", &inertial_err);
     row("dnn", &dnn_err);
+    assert!(dnn_err.force.mean < ls_err.force.mean && dnn_err.torque.mean < ls_err.torque.mean);
     assert!(
         dnn_err.force.mean <= inertial_err.force.mean,
         "dnn {dnn_err:?} vs inertial {inertial_err:?}"

@@ -115,7 +115,7 @@ fn narx_predicts_the_needle_force_closed_loop_on_unseen_cycles() {
     let cfg = NarxConfig {
         hidden: 15,
         delays: 2,
-        seed: 1,
+        seed: std::env::var("NARX_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(1),
         max_iterations: 60,
     };
     let t0 = Instant::now();
