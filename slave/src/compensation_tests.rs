@@ -50,7 +50,10 @@ fn the_motion_estimate_recovers_a_constant_acceleration_and_spin() {
         };
         last = est.step(&p, DT);
     }
-    assert!((last.linear_acceleration - a).norm() < 0.01 * a.norm(), "{last:?}");
+    assert!(
+        (last.linear_acceleration - a).norm() < 0.01 * a.norm(),
+        "{last:?}"
+    );
     assert!((last.angular_velocity - w).norm() < 0.01 * w.norm());
     assert!(last.angular_acceleration.norm() < 0.01);
 }
@@ -80,7 +83,10 @@ fn a_still_tool_compensates_to_zero_at_every_orientation_and_turns_to_the_base_f
         for _ in 0..5 {
             out = c.step(&raw, &p, DT);
         }
-        assert!((out.interaction.force - contact).norm() < 1e-9, "{rpy:?}: {out:?}");
+        assert!(
+            (out.interaction.force - contact).norm() < 1e-9,
+            "{rpy:?}: {out:?}"
+        );
         assert!(out.interaction.torque.norm() < 1e-9);
         // Uncompensated, the tool's weight and offsets show.
         let bare = Compensator::rotation_only(r_fs).step(&raw, &p, DT);

@@ -57,8 +57,15 @@ fn other_files_versions_and_broken_json_are_refused_with_where() {
         .replace("\"version\": 1", "\"version\": 2");
     std::fs::write(&p, text).unwrap();
     let e = ModelFile::load(&p).unwrap_err().to_string();
-    assert!(e.contains("version Some(2)") && e.contains("reads version 1"), "{e}");
-    std::fs::write(&p, "{\n  \"format\": \"teleop-tool-model\",\n  \"version\": 1,\n  oops\n}").unwrap();
+    assert!(
+        e.contains("version Some(2)") && e.contains("reads version 1"),
+        "{e}"
+    );
+    std::fs::write(
+        &p,
+        "{\n  \"format\": \"teleop-tool-model\",\n  \"version\": 1,\n  oops\n}",
+    )
+    .unwrap();
     match ModelFile::load(&p).unwrap_err() {
         ModelFileError::Parse { line, .. } => assert_eq!(line, 4),
         e => panic!("{e}"),

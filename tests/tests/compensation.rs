@@ -27,7 +27,9 @@ fn models(dir: &Path) -> PathBuf {
     for m in [Method::Ls, Method::Inertial] {
         let model = methods::train(m, &table, &Settings::default()).unwrap();
         let path = dir.join(format!("{}.json", m.name()));
-        ModelFile::new(model, &data, table.rows()).save(&path).unwrap();
+        ModelFile::new(model, &data, table.rows())
+            .save(&path)
+            .unwrap();
     }
     data.with_extension("json")
 }
@@ -57,7 +59,9 @@ fn the_session_feeds_back_the_compensated_force() {
     );
     assert!(raw.compensation_error_rms_n > 5.0, "the 1.2 kg tool shows");
     for m in ["ls", "inertial"] {
-        let r = session::run(&scenario(&dir, Some(m)), None).unwrap().metrics;
+        let r = session::run(&scenario(&dir, Some(m)), None)
+            .unwrap()
+            .metrics;
         println!(
             "{m}: compensated − true contact RMS {:.3} N, max {:.3} N; max env {:.2} N, \
              rendered − α_F·env RMS {:.3} N",
@@ -67,7 +71,10 @@ fn the_session_feeds_back_the_compensated_force() {
             r.force_error_rms_n
         );
         assert!(r.compensation_error_rms_n < 0.5, "{m}: {r:?}");
-        assert!((r.max_env_force_n - ideal.max_env_force_n).abs() < 1.5, "{m}: {r:?}");
+        assert!(
+            (r.max_env_force_n - ideal.max_env_force_n).abs() < 1.5,
+            "{m}: {r:?}"
+        );
     }
 }
 
@@ -103,16 +110,28 @@ fn run_slave(dir: &Path, model: Option<&str>) -> (bool, String, Option<serde_jso
 fn teleop_slave_run_loads_the_model_from_its_config_and_refuses_a_bad_one() {
     let dir = scratch("compensation-run");
     models(&dir);
-    let force = |s: &Option<serde_json::Value>| s.as_ref().unwrap()["status"]["force_n"].as_f64().unwrap();
+    let force =
+        |s: &Option<serde_json::Value>| s.as_ref().unwrap()["status"]["force_n"].as_f64().unwrap();
     let (ok, text, raw) = run_slave(&dir, None);
     assert!(ok, "{text}");
     let (ok, text, comp) = run_slave(&dir, Some("ls.json"));
     assert!(ok && text.contains("tool compensation: ls model"), "{text}");
-    println!("force at rest: raw {:.3} N, compensated {:.3} N", force(&raw), force(&comp));
+    println!(
+        "force at rest: raw {:.3} N, compensated {:.3} N",
+        force(&raw),
+        force(&comp)
+    );
     assert!(force(&raw) > 8.0 && force(&comp) < 0.5);
     let (ok, text, _) = run_slave(&dir, Some("missing.json"));
-    assert!(!ok && text.contains("`compensation.model`") && text.contains("missing.json"), "{text}");
-    std::fs::write(dir.join("bad.json"), "{\"format\": \"teleop-tool-model\", \"version\": 9}").unwrap();
+    assert!(
+        !ok && text.contains("`compensation.model`") && text.contains("missing.json"),
+        "{text}"
+    );
+    std::fs::write(
+        dir.join("bad.json"),
+        "{\"format\": \"teleop-tool-model\", \"version\": 9}",
+    )
+    .unwrap();
     let (ok, text, _) = run_slave(&dir, Some("bad.json"));
     assert!(!ok && text.contains("version Some(9)"), "{text}");
 }

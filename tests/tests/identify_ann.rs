@@ -86,7 +86,11 @@ fn the_network_beats_the_curve_fit_on_free_motion_data() {
     // Close to the sensor noise (seed 000's best, 0.103 N, is 1.3× its own noise floor
     // if that is 0.08 N like the simulator's); eq. 4 stays well above it.
     let noise = sensor["sensor"]["force_noise_std_n"].as_f64().unwrap();
-    println!("noise {noise} N: ann ε̄ {:.2}× noise, cf {:.2}×", ann_rmse.mean / noise, cf_rmse.mean / noise);
+    println!(
+        "noise {noise} N: ann ε̄ {:.2}× noise, cf {:.2}×",
+        ann_rmse.mean / noise,
+        cf_rmse.mean / noise
+    );
     assert!(ann_rmse.mean < 2.0 * noise, "ann {ann_rmse:?}");
     assert!(cf_rmse.mean > 2.5 * noise, "cf {cf_rmse:?}");
 }

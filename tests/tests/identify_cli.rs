@@ -38,7 +38,11 @@ fn ok(o: &Output) -> String {
 }
 
 fn err(o: &Output) -> String {
-    assert!(!o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+    assert!(
+        !o.status.success(),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     String::from_utf8_lossy(&o.stderr).to_string()
 }
 
@@ -50,7 +54,12 @@ fn json(path: &Path) -> serde_json::Value {
 fn ls_on_static_poses_meets_seed001_and_writes_a_versioned_model() {
     let dir = scratch("identify-cli-ls");
     let train = generate(Kind::StaticPoses, Part::Train, None, &dir.join("sp.csv"));
-    let test = generate(Kind::StaticPoses, Part::Test, None, &dir.join("sp-test.csv"));
+    let test = generate(
+        Kind::StaticPoses,
+        Part::Test,
+        None,
+        &dir.join("sp-test.csv"),
+    );
     let truth = json(&train.with_extension("json"));
     let tool = &truth["truth"]["sensor"]["tool"];
     let m1 = tool["instrument"]["mass_kg"].as_f64().unwrap().to_string();
@@ -80,7 +89,10 @@ fn ls_on_static_poses_meets_seed001_and_writes_a_versioned_model() {
         .sum::<f64>()
         .sqrt();
     let r = &json(&report)[0]["test"]["scores"];
-    let (f_max, t_max) = (r["force"]["max"].as_f64().unwrap(), r["torque"]["max"].as_f64().unwrap());
+    let (f_max, t_max) = (
+        r["force"]["max"].as_f64().unwrap(),
+        r["torque"]["max"].as_f64().unwrap(),
+    );
     println!("mass error {mass_err:+.4}, COM error {com_err:.5} m, test max {f_max} N {t_max} N·m");
     assert!(mass_err.abs() < 0.01 && com_err < 1e-3);
     assert!(f_max < 0.2 && t_max < 0.008, "{r}");
@@ -89,8 +101,18 @@ fn ls_on_static_poses_meets_seed001_and_writes_a_versioned_model() {
 #[test]
 fn all_on_dynamic_motion_scores_every_applicable_method_in_one_table() {
     let dir = scratch("identify-cli-all");
-    let train = generate(Kind::DynamicMotion, Part::Train, Some(3000), &dir.join("d.csv"));
-    let test = generate(Kind::DynamicMotion, Part::Test, Some(1500), &dir.join("dt.csv"));
+    let train = generate(
+        Kind::DynamicMotion,
+        Part::Train,
+        Some(3000),
+        &dir.join("d.csv"),
+    );
+    let test = generate(
+        Kind::DynamicMotion,
+        Part::Test,
+        Some(1500),
+        &dir.join("dt.csv"),
+    );
     let report = dir.join("report.json");
     let out = dir.join("dyn.json");
     let o = identify(
@@ -104,7 +126,10 @@ fn all_on_dynamic_motion_scores_every_applicable_method_in_one_table() {
     );
     let text = ok(&o);
     println!("{text}");
-    assert!(text.contains("skipped: narx (no `tool_force_x` column)"), "{text}");
+    assert!(
+        text.contains("skipped: narx (no `tool_force_x` column)"),
+        "{text}"
+    );
     let rows = json(&report);
     let names: Vec<&str> = rows
         .as_array()
@@ -129,13 +154,30 @@ fn all_on_dynamic_motion_scores_every_applicable_method_in_one_table() {
 #[test]
 fn the_sweep_prints_table1_beside_the_paper_and_keeps_the_best_network() {
     let dir = scratch("identify-cli-sweep");
-    let train = generate(Kind::FreeMotion, Part::Train, Some(6000), &dir.join("fm.csv"));
-    let test = generate(Kind::FreeMotion, Part::Test, Some(3000), &dir.join("fmt.csv"));
+    let train = generate(
+        Kind::FreeMotion,
+        Part::Train,
+        Some(6000),
+        &dir.join("fm.csv"),
+    );
+    let test = generate(
+        Kind::FreeMotion,
+        Part::Test,
+        Some(3000),
+        &dir.join("fmt.csv"),
+    );
     let (report, out) = (dir.join("sweep.json"), dir.join("best.json"));
     let o = identify(
         &[
-            "--method", "ann", "--sweep", "--neurons", "2,8", "--max-rows", "1500",
-            "--max-iterations", "80",
+            "--method",
+            "ann",
+            "--sweep",
+            "--neurons",
+            "2,8",
+            "--max-rows",
+            "1500",
+            "--max-iterations",
+            "80",
         ],
         &[
             ("--train", &train),
@@ -146,7 +188,10 @@ fn the_sweep_prints_table1_beside_the_paper_and_keeps_the_best_network() {
     );
     let text = ok(&o);
     println!("{text}");
-    assert!(text.contains("training on 1500 rows") && text.contains("0.4412"), "{text}");
+    assert!(
+        text.contains("training on 1500 rows") && text.contains("0.4412"),
+        "{text}"
+    );
     let rows = json(&report);
     let train_rmse = |i: usize| rows[i]["train_mean_rmse"].as_f64().unwrap();
     // Two hidden units under-fit (Table 1's first row).
@@ -166,24 +211,45 @@ fn bad_data_is_refused_naming_the_line_column_or_parameter() {
         p
     };
     let head = "qw,qx,qy,qz,fx,fy,fz,tx,ty,tz\n";
-    let p = write("nan.csv", &format!("{head}1,0,0,0,1,2,3,0,0,0\n1,0,0,0,NaN,2,3,0,0,0\n"));
-    let e = err(&identify(&["--method", "ls"], &[("--train", &p), ("--out", &out)]));
+    let p = write(
+        "nan.csv",
+        &format!("{head}1,0,0,0,1,2,3,0,0,0\n1,0,0,0,NaN,2,3,0,0,0\n"),
+    );
+    let e = err(&identify(
+        &["--method", "ls"],
+        &[("--train", &p), ("--out", &out)],
+    ));
     assert!(e.contains("nan.csv:3: column 5 (`fx`)"), "{e}");
     let p = write("cols.csv", "qw,qx,qy,qz,fx,fy\n1,0,0,0,1,2\n");
-    let e = err(&identify(&["--method", "cf"], &[("--train", &p), ("--out", &out)]));
+    let e = err(&identify(
+        &["--method", "cf"],
+        &[("--train", &p), ("--out", &out)],
+    ));
     assert!(e.contains("no `fz` column"), "{e}");
     // One orientation only: the weight's direction, and so the mass, cannot be separated
     // from the force offset.
     let same: String = (0..40).map(|_| "1,0,0,0,0.5,0.2,-3.0,0.01,0,0\n").collect();
     let p = write("rank.csv", &format!("{head}{same}"));
-    let e = err(&identify(&["--method", "ls"], &[("--train", &p), ("--out", &out)]));
+    let e = err(&identify(
+        &["--method", "ls"],
+        &[("--train", &p), ("--out", &out)],
+    ));
     assert!(e.contains("ls on") && e.contains("rank.csv"), "{e}");
     println!("rank-deficient: {e}");
     let p = write("short.csv", &format!("{head}1,0,0,0,1,2,3,0,0,0\n"));
-    let e = err(&identify(&["--method", "ann"], &[("--train", &p), ("--out", &out)]));
+    let e = err(&identify(
+        &["--method", "ann"],
+        &[("--train", &p), ("--out", &out)],
+    ));
     assert!(e.contains("too few"), "{e}");
-    let p = write("quat.csv", &format!("{head}1,0,0,0,1,2,3,0,0,0\n2,0,0,0,1,2,3,0,0,0\n"));
-    let e = err(&identify(&["--method", "ls"], &[("--train", &p), ("--out", &out)]));
+    let p = write(
+        "quat.csv",
+        &format!("{head}1,0,0,0,1,2,3,0,0,0\n2,0,0,0,1,2,3,0,0,0\n"),
+    );
+    let e = err(&identify(
+        &["--method", "ls"],
+        &[("--train", &p), ("--out", &out)],
+    ));
     assert!(e.contains("quat.csv:3") && e.contains("norm 2.0000"), "{e}");
     assert!(!out.exists(), "no model is written for refused data");
 }

@@ -127,7 +127,9 @@ fn the_network_matches_or_beats_the_inertial_model_on_dynamic_motion() {
         .iter()
         .map(|s| {
             let w = static_model.predict(&s.state.orientation, 0.0);
-            [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
+            [
+                w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z,
+            ]
         })
         .collect();
     let ls_err = metrics::wrench_errors(&ls_pred, &truth).unwrap();

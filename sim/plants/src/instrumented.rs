@@ -78,9 +78,9 @@ impl WrenchSensor for InstrumentedRobot {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector3;
     use crate::sensor::{FtSensorConfig, SensorParams};
     use crate::spring_wall::SpringWallConfig;
+    use nalgebra::Vector3;
 
     const MS: u64 = 1_000_000;
 
@@ -97,7 +97,10 @@ mod tests {
         let cfg = SpringWallConfig::default();
         let mut a = InstrumentedRobot::new(SpringWallRobot::new(cfg.clone()), None);
         let mut b = SpringWallRobot::new(cfg);
-        assert_eq!(a.read_wrench(5 * MS).unwrap(), b.read_wrench(5 * MS).unwrap());
+        assert_eq!(
+            a.read_wrench(5 * MS).unwrap(),
+            b.read_wrench(5 * MS).unwrap()
+        );
     }
 
     #[test]

@@ -142,24 +142,37 @@ fn open_loop_stage(
     cfg: &NarxConfig,
 ) -> Result<LmOutcome, NarxError> {
     let mut xn = x.to_vec();
-    let frac: f64 = std::env::var("NARX_NOISE").ok().and_then(|v| v.parse().ok()).unwrap_or(0.0);
+    let frac: f64 = std::env::var("NARX_NOISE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.0);
     let shared = std::env::var("NARX_SHARED").is_ok();
     if frac > 0.0 {
         let mut rng = crate::identify::mlp::SplitMix64::new(cfg.seed ^ 0x5eed);
-        let mut gauss = || { let (a, b) = (rng.uniform().max(1e-300), rng.uniform()); (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos() };
+        let mut gauss = || {
+            let (a, b) = (rng.uniform().max(1e-300), rng.uniform());
+            (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+        };
         let len = regressor_len(cfg.delays);
         let first = super::N_INPUTS * (cfg.delays + 1);
         let sd = frac * net.output.std[0];
         for row in xn.chunks_exact_mut(len) {
             let e = gauss() * sd;
-            for v in &mut row[first..] { *v += if shared { e } else { gauss() * sd }; }
+            for v in &mut row[first..] {
+                *v += if shared { e } else { gauss() * sd };
+            }
         }
     }
     let problem = OpenLoop::new(net, &xn, y);
     let (xv, yv) = regressors(val, cfg.delays);
     let val_problem = OpenLoop::new(net, &xv, &yv);
     let mut score = |p: &[f64]| lm::cost(&val_problem, p);
-    let opts = options(std::env::var("NARX_OL").ok().and_then(|v| v.parse().ok()).unwrap_or(cfg.max_iterations));
+    let opts = options(
+        std::env::var("NARX_OL")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(cfg.max_iterations),
+    );
     Ok(lm::minimise_with_validation(
         &problem,
         &net.params(),
@@ -184,11 +197,24 @@ fn closed_loop_stages(
     for &horizon in horizons().iter() {
         let h = horizon.unwrap_or(usize::MAX);
         let problem = ClosedLoop::new(&frozen, train.to_vec(), d, h);
-        let vh = if std::env::var("NARX_VFULL").is_ok() { usize::MAX } else { h };
+        let vh = if std::env::var("NARX_VFULL").is_ok() {
+            usize::MAX
+        } else {
+            h
+        };
         let val_problem = ClosedLoop::new(&frozen, val.to_vec(), d, vh);
         let mut score = |p: &[f64]| lm::cost(&val_problem, p);
-        let out =
-            lm::minimise_with_validation(&problem, &p, &options(std::env::var("NARX_CL").ok().and_then(|v| v.parse().ok()).unwrap_or(cfg.max_iterations)), &mut score)?;
+        let out = lm::minimise_with_validation(
+            &problem,
+            &p,
+            &options(
+                std::env::var("NARX_CL")
+                    .ok()
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(cfg.max_iterations),
+            ),
+            &mut score,
+        )?;
         p = out.params;
         stages.push(ClosedLoopStage {
             horizon,

@@ -96,7 +96,7 @@ pub enum IdentifyError {
         /// The file it was trained on or scored on.
         path: PathBuf,
         /// Why.
-        reason: MethodError,
+        reason: Box<MethodError>,
     },
     /// The training file lacks a column the method reads.
     #[error("{method} cannot run on {}: it has no `{column}` column (the method reads: {needs})", path.display())]
@@ -205,7 +205,9 @@ pub fn model_path(out: &Path, method: Method, all: bool) -> PathBuf {
     if !all {
         return out.to_path_buf();
     }
-    let stem = out.file_stem().map_or("model".into(), |s| s.to_string_lossy());
+    let stem = out
+        .file_stem()
+        .map_or("model".into(), |s| s.to_string_lossy());
     out.with_file_name(format!("{stem}.{}.json", method.name()))
 }
 
@@ -236,7 +238,7 @@ fn run_method(
         move |reason| IdentifyError::Method {
             method: m.name(),
             path,
-            reason,
+            reason: Box::new(reason),
         }
     };
     let msg = format!("training {} on {} rows", m.name(), train.rows());

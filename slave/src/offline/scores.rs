@@ -75,7 +75,9 @@ pub fn score(
         .enumerate()
         .map(|(i, s)| {
             let at = insertion.map(|c| c[i]);
-            model.predict_load(s, at).expect("a tool model predicts a load")
+            model
+                .predict_load(s, at)
+                .expect("a tool model predicts a load")
         })
         .collect();
     let elapsed = started.elapsed().as_secs_f64();
@@ -88,7 +90,11 @@ pub fn score(
         torque: None,
     };
     if loads.iter().all(|l| l.torque.is_some()) {
-        let pt: Vec<[f64; 3]> = loads.iter().filter_map(|l| l.torque).map(Into::into).collect();
+        let pt: Vec<[f64; 3]> = loads
+            .iter()
+            .filter_map(|l| l.torque)
+            .map(Into::into)
+            .collect();
         let mt = samples::arrays(&tau);
         out.torque_rmse = Some(metrics::axis_rmse(&pt, &mt)?);
         out.torque = Some(metrics::euclidean_stats(&pt, &mt)?);

@@ -66,7 +66,7 @@ fn one(
         move |reason| IdentifyError::Method {
             method: "ann",
             path,
-            reason,
+            reason: Box::new(reason),
         }
     };
     let started = std::time::Instant::now();
@@ -143,7 +143,8 @@ pub fn run(
         ));
     }
     let bar = ProgressBar::new(neurons.len() as u64);
-    if let Ok(style) = ProgressStyle::with_template("{bar:30} {pos}/{len} networks {msg} [{elapsed}]")
+    if let Ok(style) =
+        ProgressStyle::with_template("{bar:30} {pos}/{len} networks {msg} [{elapsed}]")
     {
         bar.set_style(style);
     }
@@ -167,7 +168,10 @@ pub fn run(
             _ => 0,
         };
         ModelFile::new(model, train.path(), train.rows()).save(out)?;
-        println!("wrote {} (the network of {hidden} hidden units)", out.display());
+        println!(
+            "wrote {} (the network of {hidden} hidden units)",
+            out.display()
+        );
     }
     if let Some(p) = &a.report_json {
         write_json(p, &rows)?;

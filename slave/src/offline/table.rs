@@ -101,7 +101,17 @@ pub fn tool_table(results: &[MethodResult]) -> String {
     let _ = writeln!(
         head,
         "{:<9}{:<6}{:>7} {:>8}{:>8}{:>8}{:>8}{:>8} │{:^27} │{:^27} │{:>9} {:>8}",
-        "method", "part", "rows", "εx", "εy", "εz", "ε̄", "overall", "ΔF (N)", "Δτ (mN·m)", "train s",
+        "method",
+        "part",
+        "rows",
+        "εx",
+        "εy",
+        "εz",
+        "ε̄",
+        "overall",
+        "ΔF (N)",
+        "Δτ (mN·m)",
+        "train s",
         "µs"
     );
     head + &out
