@@ -133,52 +133,35 @@ fn options(max_iterations: usize) -> LmOptions {
 }
 
 /// The open-loop (series-parallel) stage from `net`'s weights, early-stopped on the
-/// open-loop error of the `val` cycles.
+/// open-loop error of the `val` cycles. Also returns, of the iterates it scored, the one
+/// whose closed-loop error on the `val` cycles is lowest (the closed-loop stage's start).
 fn open_loop_stage(
     net: &Mlp,
     x: &[f64],
     y: &[f64],
     val: &[&Cycle],
     cfg: &NarxConfig,
-) -> Result<LmOutcome, NarxError> {
-    let mut xn = x.to_vec();
-    let frac: f64 = std::env::var("NARX_NOISE")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(0.0);
-    let shared = std::env::var("NARX_SHARED").is_ok();
-    if frac > 0.0 {
-        let mut rng = crate::identify::mlp::SplitMix64::new(cfg.seed ^ 0x5eed);
-        let mut gauss = || {
-            let (a, b) = (rng.uniform().max(1e-300), rng.uniform());
-            (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-        };
-        let len = regressor_len(cfg.delays);
-        let first = super::N_INPUTS * (cfg.delays + 1);
-        let sd = frac * net.output.std[0];
-        for row in xn.chunks_exact_mut(len) {
-            let e = gauss() * sd;
-            for v in &mut row[first..] {
-                *v += if shared { e } else { gauss() * sd };
-            }
-        }
-    }
-    let problem = OpenLoop::new(net, &xn, y);
+) -> Result<(LmOutcome, Vec<f64>), NarxError> {
+    let problem = OpenLoop::new(net, x, y);
     let (xv, yv) = regressors(val, cfg.delays);
     let val_problem = OpenLoop::new(net, &xv, &yv);
-    let mut score = |p: &[f64]| lm::cost(&val_problem, p);
+    let simulated = ClosedLoop::new(net, val.to_vec(), cfg.delays, usize::MAX);
+    let (mut best, mut start) = (f64::INFINITY, net.params());
+    let mut score = |p: &[f64]| {
+        let c = lm::cost(&simulated, p);
+        if c < best {
+            (best, start) = (c, p.to_vec());
+        }
+        lm::cost(&val_problem, p)
+    };
     let opts = options(
         std::env::var("NARX_OL")
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(cfg.max_iterations),
     );
-    Ok(lm::minimise_with_validation(
-        &problem,
-        &net.params(),
-        &opts,
-        &mut score,
-    )?)
+    let out = lm::minimise_with_validation(&problem, &net.params(), &opts, &mut score)?;
+    Ok((out, start))
 }
 
 /// The closed-loop (parallel) stages of [`CLOSED_LOOP_HORIZONS`] from `net`'s weights,
@@ -193,6 +176,8 @@ fn closed_loop_stages(
     let frozen = net.clone();
     let d = cfg.delays;
     let mut p = net.params();
+    let full_val = ClosedLoop::new(&frozen, val.to_vec(), d, usize::MAX);
+    let (mut gbest, mut gp) = (lm::cost(&full_val, &p), p.clone());
     let mut stages = Vec::new();
     for &horizon in horizons().iter() {
         let h = horizon.unwrap_or(usize::MAX);
@@ -203,7 +188,13 @@ fn closed_loop_stages(
             h
         };
         let val_problem = ClosedLoop::new(&frozen, val.to_vec(), d, vh);
-        let mut score = |p: &[f64]| lm::cost(&val_problem, p);
+        let mut score = |p: &[f64]| {
+            let c = lm::cost(&full_val, p);
+            if c < gbest {
+                (gbest, gp) = (c, p.to_vec());
+            }
+            lm::cost(&val_problem, p)
+        };
         let out = lm::minimise_with_validation(
             &problem,
             &p,
@@ -220,6 +211,9 @@ fn closed_loop_stages(
             horizon,
             report: out.report,
         });
+    }
+    if std::env::var("NARX_GBEST").is_ok() {
+        p = gp;
     }
     net.set_params(&p);
     Ok(stages)
@@ -256,8 +250,8 @@ pub(super) fn train(
         });
     }
     let mut net = initial_network(shape, &x, &y, cfg.seed);
-    let open = open_loop_stage(&net, &x, &y, val, cfg)?;
-    net.set_params(&open.params);
+    let (open, start) = open_loop_stage(&net, &x, &y, val, cfg)?;
+    net.set_params(if std::env::var("NARX_OLD").is_ok() { &open.params } else { &start });
     let closed_loop = closed_loop_stages(&mut net, train, val, cfg)?;
     Ok(Trained {
         net,
