@@ -152,18 +152,18 @@ fn all_on_dynamic_motion_scores_every_applicable_method_in_one_table() {
 }
 
 #[test]
-fn the_sweep_prints_table1_beside_the_paper_and_keeps_the_best_network() {
+fn the_sweep_shows_table1s_under_and_over_fitting_and_keeps_the_best_network() {
     let dir = scratch("identify-cli-sweep");
     let train = generate(
         Kind::FreeMotion,
         Part::Train,
-        Some(6000),
+        Some(8000),
         &dir.join("fm.csv"),
     );
     let test = generate(
         Kind::FreeMotion,
         Part::Test,
-        Some(3000),
+        Some(8000),
         &dir.join("fmt.csv"),
     );
     let (report, out) = (dir.join("sweep.json"), dir.join("best.json"));
@@ -173,11 +173,11 @@ fn the_sweep_prints_table1_beside_the_paper_and_keeps_the_best_network() {
             "ann",
             "--sweep",
             "--neurons",
-            "2,8",
+            "2,8,50",
             "--max-rows",
-            "1500",
+            "2000",
             "--max-iterations",
-            "80",
+            "200",
         ],
         &[
             ("--train", &train),
@@ -189,16 +189,22 @@ fn the_sweep_prints_table1_beside_the_paper_and_keeps_the_best_network() {
     let text = ok(&o);
     println!("{text}");
     assert!(
-        text.contains("training on 1500 rows") && text.contains("0.4412"),
+        text.contains("training on 2000 rows") && text.contains("0.4412"),
         "{text}"
     );
     let rows = json(&report);
-    let train_rmse = |i: usize| rows[i]["train_mean_rmse"].as_f64().unwrap();
-    // Two hidden units under-fit (Table 1's first row).
-    assert!(train_rmse(1) < 0.8 * train_rmse(0), "{rows}");
+    let get = |i: usize, k: &str| rows[i][k].as_f64().unwrap();
+    let (train_e, test_e): (Vec<f64>, Vec<f64>) = (0..3)
+        .map(|i| (get(i, "train_mean_rmse"), get(i, "test_mean_rmse")))
+        .unzip();
+    // Training error falls with every unit added; testing error is lowest in between:
+    // 2 units under-fit, 50 over-fit 2000 rows.
+    assert!(train_e[0] > train_e[1] && train_e[1] > train_e[2], "{rows}");
+    assert!(test_e[0] > test_e[1] && test_e[2] > test_e[1], "{rows}");
     let best = json(&out);
     assert_eq!(best["model"]["method"], "ann");
-    assert_eq!(best["train_rows"], 1500);
+    assert_eq!(best["train_rows"], 2000);
+    assert!(text.contains("the network of 8 hidden units"), "{text}");
 }
 
 #[test]
