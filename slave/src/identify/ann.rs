@@ -246,6 +246,19 @@ pub fn fit(
     seed: u64,
     max_iterations: usize,
 ) -> Result<AnnModel, AnnError> {
+    let data = (orientations, forces);
+    fit_with_progress(data, hidden, seed, max_iterations, &mut |_, _, _| {})
+}
+
+/// [`fit`] on `(orientations, forces)`, telling `progress(step, max_iterations,
+/// validation_cost)` at every Levenberg–Marquardt step.
+pub fn fit_with_progress(
+    (orientations, forces): (&[[f64; 4]], &[[f64; 3]]),
+    hidden: usize,
+    seed: u64,
+    max_iterations: usize,
+    progress: &mut dyn FnMut(usize, usize, f64),
+) -> Result<AnnModel, AnnError> {
     let raw = checked(orientations, forces, hidden)?;
     let is_val = |i: usize| i % VALIDATION_EVERY == VALIDATION_EVERY - 1;
     let (val, train): (Vec<usize>, Vec<usize>) = (0..raw.len()).partition(|&i| is_val(i));
@@ -268,7 +281,13 @@ pub fn fit(
         max_validation_failures: MAX_VALIDATION_FAILURES,
         ..LmOptions::default()
     };
-    let mut score = |p: &[f64]| lm::cost(&val_p, p);
+    let mut steps = 0;
+    let mut score = |p: &[f64]| {
+        let c = lm::cost(&val_p, p);
+        steps += 1;
+        progress(steps, max_iterations, c);
+        c
+    };
     let out = lm::minimise_with_validation(&train_p, &net.params(), &opts, &mut score)?;
     net.set_params(&out.params);
     Ok(AnnModel {

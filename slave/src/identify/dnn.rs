@@ -295,6 +295,15 @@ fn check_samples(samples: &[MotionSample]) -> Result<(), DnnError> {
 /// Trains the network of `cfg` on the samples (module docs), refusing too few samples,
 /// non-finite values and bad settings.
 pub fn fit(samples: &[MotionSample], cfg: &DnnConfig) -> Result<DnnModel, DnnError> {
+    fit_with_progress(samples, cfg, &mut |_, _, _| {})
+}
+
+/// [`fit`], telling `progress(epoch, max_epochs, validation_loss)` after every epoch.
+pub fn fit_with_progress(
+    samples: &[MotionSample],
+    cfg: &DnnConfig,
+    progress: &mut dyn FnMut(usize, usize, f64),
+) -> Result<DnnModel, DnnError> {
     check_config(cfg)?;
     check_samples(samples)?;
     let mut rng = SplitMix64::new(cfg.seed);
@@ -304,7 +313,7 @@ pub fn fit(samples: &[MotionSample], cfg: &DnnConfig) -> Result<DnnModel, DnnErr
     widths.extend(&cfg.hidden);
     widths.push(OUTPUTS);
     let p = init(&widths, &mut rng);
-    let (params, report) = train_loop(&widths, p, &data, &train, &val, cfg, &mut rng);
+    let (params, report) = train_loop(&widths, p, &data, (&train, &val), cfg, &mut rng, progress);
     Ok(DnnModel {
         frame: cfg.frame,
         widths,

@@ -202,10 +202,10 @@ pub(super) fn train_loop(
     widths: &[usize],
     mut p: Vec<f64>,
     data: &Data,
-    train: &[usize],
-    val: &[usize],
+    (train, val): (&[usize], &[usize]),
     cfg: &DnnConfig,
     rng: &mut SplitMix64,
+    progress: &mut dyn FnMut(usize, usize, f64),
 ) -> (Vec<f64>, TrainingReport) {
     let mut s = Scratch::new(widths);
     let mut adam = Adam::new(p.len(), cfg.learning_rate);
@@ -222,6 +222,7 @@ pub(super) fn train_loop(
         adam.lr *= cfg.learning_rate_decay;
         tl.push(data.loss(widths, &p, train, &mut s, None));
         vl.push(data.loss(widths, &p, val, &mut s, None));
+        progress(epoch, cfg.max_epochs, vl[epoch - 1]);
         if vl[epoch - 1] < best.0 {
             best = (vl[epoch - 1], epoch, p.clone());
         } else if epoch - best.1 >= cfg.patience.max(1) {

@@ -41,6 +41,7 @@ pub(super) struct ClosedLoop<'a> {
     /// `σ_y / σ_yk`, k = 1 … d: how a normalised output moves the normalised input
     /// that holds it k samples later.
     feedback: Vec<f64>,
+    pub decay: f64,
 }
 
 /// The windows of `horizon` estimates of cycles of these lengths (each > d).
@@ -75,6 +76,34 @@ impl<'a> ClosedLoop<'a> {
             d,
             rows: rows.unwrap_or(0),
             feedback,
+            decay: 0.0,
+        }
+    }
+
+    fn penalty_blocks(&self) -> usize {
+        if self.decay > 0.0 {
+            self.net.shape().n_params().div_ceil(self.rows)
+        } else {
+            0
+        }
+    }
+
+    fn penalty(&self, p: &[f64], k: usize, r: &mut [f64], jac: Option<&mut [f64]>) {
+        let n = p.len();
+        r.fill(0.0);
+        let mut jac = jac;
+        if let Some(j) = jac.as_deref_mut() {
+            j.fill(0.0);
+        }
+        for i in 0..self.rows {
+            let idx = k * self.rows + i;
+            if idx >= n {
+                break;
+            }
+            r[i] = self.decay * p[idx];
+            if let Some(j) = jac.as_deref_mut() {
+                j[i * n + idx] = self.decay;
+            }
         }
     }
 
@@ -143,7 +172,7 @@ impl Problem for ClosedLoop<'_> {
     }
 
     fn n_blocks(&self) -> usize {
-        self.windows.len()
+        self.windows.len() + self.penalty_blocks()
     }
 
     fn block_rows(&self) -> usize {
@@ -151,10 +180,17 @@ impl Problem for ClosedLoop<'_> {
     }
 
     fn residuals(&self, p: &[f64], b: usize, r: &mut [f64]) {
+        if b >= self.windows.len() {
+            return self.penalty(p, b - self.windows.len(), r, None);
+        }
         self.simulate(p, self.windows[b], r, None);
     }
 
     fn residuals_and_jacobian(&self, p: &[f64], b: usize, r: &mut [f64], jac: &mut [f64]) -> bool {
+        if b >= self.windows.len() {
+            self.penalty(p, b - self.windows.len(), r, Some(jac));
+            return true;
+        }
         self.simulate(p, self.windows[b], r, Some(jac));
         true
     }

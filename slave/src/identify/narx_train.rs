@@ -181,7 +181,8 @@ fn closed_loop_stages(
     let mut stages = Vec::new();
     for &horizon in horizons().iter() {
         let h = horizon.unwrap_or(usize::MAX);
-        let problem = ClosedLoop::new(&frozen, train.to_vec(), d, h);
+        let mut problem = ClosedLoop::new(&frozen, train.to_vec(), d, h);
+        problem.decay = std::env::var("NARX_WD").ok().and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0).sqrt();
         let vh = if std::env::var("NARX_VFULL").is_ok() {
             usize::MAX
         } else {

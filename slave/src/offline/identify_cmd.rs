@@ -211,16 +211,33 @@ pub fn model_path(out: &Path, method: Method, all: bool) -> PathBuf {
     out.with_file_name(format!("{stem}.{}.json", method.name()))
 }
 
-/// A spinner on standard error while `work` runs (hidden when it is not a terminal).
-pub fn with_spinner<T>(message: String, work: impl FnOnce() -> T) -> (T, Duration) {
+/// A progress bar on standard error while `work` runs (hidden when standard error is not
+/// a terminal): a spinner with the elapsed time, and for the iterative methods the step,
+/// the most steps and the validation loss.
+pub fn with_progress<T>(
+    message: String,
+    work: impl FnOnce(&mut dyn FnMut(usize, usize, f64)) -> T,
+) -> (T, Duration) {
     let bar = ProgressBar::new_spinner();
-    if let Ok(style) = ProgressStyle::with_template("{spinner} {msg} [{elapsed}]") {
+    let with_bar = "{spinner} {prefix} {bar:30} {pos}/{len} {msg} [{elapsed}]";
+    if let Ok(style) = ProgressStyle::with_template("{spinner} {prefix} [{elapsed}]") {
         bar.set_style(style);
     }
-    bar.set_message(message);
+    bar.set_prefix(message);
     bar.enable_steady_tick(Duration::from_millis(120));
     let started = Instant::now();
-    let out = work();
+    let mut styled = false;
+    let out = work(&mut |step, total, loss| {
+        if !styled {
+            if let Ok(style) = ProgressStyle::with_template(with_bar) {
+                bar.set_style(style);
+            }
+            bar.set_length(total as u64);
+            styled = true;
+        }
+        bar.set_position(step as u64);
+        bar.set_message(format!("validation loss {loss:.4e}"));
+    });
     let took = started.elapsed();
     bar.finish_and_clear();
     (out, took)
@@ -242,7 +259,7 @@ fn run_method(
         }
     };
     let msg = format!("training {} on {} rows", m.name(), train.rows());
-    let (model, took) = with_spinner(msg, || methods::train(m, train, s));
+    let (model, took) = with_progress(msg, |p| methods::train_with_progress(m, train, s, p));
     let model = model.map_err(failed(train.path()))?;
     let (frame, rotate) = s.input_frame(m);
     let rotate = rotate.as_ref();

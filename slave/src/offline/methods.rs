@@ -219,6 +219,17 @@ pub fn states(
 
 /// Trains `method` (not `all`) on the table.
 pub fn train(method: Method, t: &DataTable, s: &Settings) -> Result<ToolModel, MethodError> {
+    train_with_progress(method, t, s, &mut |_, _, _| {})
+}
+
+/// [`train`], telling `progress(step, most steps, validation loss)` as the iterative
+/// methods (`ann`, `dnn`) go.
+pub fn train_with_progress(
+    method: Method,
+    t: &DataTable,
+    s: &Settings,
+    progress: &mut dyn FnMut(usize, usize, f64),
+) -> Result<ToolModel, MethodError> {
     let (_, rotate) = s.input_frame(method);
     let rotate = rotate.as_ref();
     Ok(match method {
@@ -239,7 +250,8 @@ pub fn train(method: Method, t: &DataTable, s: &Settings) -> Result<ToolModel, M
             let q = samples::quaternion_arrays(&samples::orientations(t, None)?);
             let f = samples::arrays(&samples::forces(t)?);
             let hidden = s.hidden.unwrap_or(ANN_HIDDEN);
-            ToolModel::Ann(ann::fit(&q, &f, hidden, s.seed, s.max_iterations)?)
+            let m = ann::fit_with_progress((&q, &f), hidden, s.seed, s.max_iterations, progress)?;
+            ToolModel::Ann(m)
         }
         Method::Ls => {
             let cfg = ls::LsConfig {
@@ -265,7 +277,8 @@ pub fn train(method: Method, t: &DataTable, s: &Settings) -> Result<ToolModel, M
             if let Some(h) = s.hidden {
                 cfg.hidden = vec![h; cfg.hidden.len()];
             }
-            ToolModel::Dnn(dnn::fit(&samples::motion_samples(t, rotate)?, &cfg)?)
+            let samples = samples::motion_samples(t, rotate)?;
+            ToolModel::Dnn(dnn::fit_with_progress(&samples, &cfg, progress)?)
         }
         Method::Narx => {
             let cfg = narx::NarxConfig {
