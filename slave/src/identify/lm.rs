@@ -130,33 +130,55 @@ fn block_jacobian<P: Problem + ?Sized>(
     }
 }
 
-/// Accumulates `JᵀJ` (upper triangle, then mirrored) and `Jᵀr` row by row.
+/// Jacobian rows gathered before each `JᵀJ` update (a matrix product, not row by row).
+const CHUNK_ROWS: usize = 256;
+
+/// Accumulates `JᵀJ` and `Jᵀr`, [`CHUNK_ROWS`] Jacobian rows at a time.
 fn normal_equations<P: Problem + ?Sized>(problem: &P, p: &[f64]) -> Normal {
     let (n, rows) = (problem.n_params(), problem.block_rows());
     let (mut r, mut r_h, mut jac) = (vec![0.0; rows], vec![0.0; rows], vec![0.0; rows * n]);
     let mut pw = p.to_vec();
-    let mut jtj = DMatrix::zeros(n, n);
-    let mut jtr = DVector::zeros(n);
-    let mut sum = 0.0;
+    let chunk = CHUNK_ROWS.max(rows);
+    let (mut jc, mut rc) = (DMatrix::zeros(chunk, n), DVector::zeros(chunk));
+    let (mut jtj, mut jtr) = (DMatrix::zeros(n, n), DVector::zeros(n));
+    let (mut sum, mut filled) = (0.0, 0);
     for b in 0..problem.n_blocks() {
         block_jacobian(problem, &mut pw, b, &mut r, &mut jac, &mut r_h);
+        if filled + rows > chunk {
+            add_chunk(&mut jtj, &mut jtr, &jc, &rc, filled);
+            filled = 0;
+        }
         for (i, &ri) in r.iter().enumerate() {
-            let row = &jac[i * n..(i + 1) * n];
             sum += ri * ri;
-            for (j, &jj) in row.iter().enumerate() {
-                jtr[j] += jj * ri;
-                for (k, &jk) in row.iter().enumerate().skip(j) {
-                    jtj[(j, k)] += jj * jk;
-                }
+            rc[filled] = ri;
+            for (j, &v) in jac[i * n..(i + 1) * n].iter().enumerate() {
+                jc[(filled, j)] = v;
             }
+            filled += 1;
         }
     }
-    jtj.fill_lower_triangle_with_upper_triangle();
+    add_chunk(&mut jtj, &mut jtr, &jc, &rc, filled);
     Normal {
         jtj,
         jtr,
         cost: 0.5 * sum,
     }
+}
+
+/// `JᵀJ += J_cᵀJ_c`, `Jᵀr += J_cᵀr_c` for the first `filled` rows of the chunk.
+fn add_chunk(
+    jtj: &mut DMatrix<f64>,
+    jtr: &mut DVector<f64>,
+    jc: &DMatrix<f64>,
+    rc: &DVector<f64>,
+    filled: usize,
+) {
+    if filled == 0 {
+        return;
+    }
+    let (j, r) = (jc.rows(0, filled), rc.rows(0, filled));
+    jtj.gemm_tr(1.0, &j, &j, 1.0);
+    jtr.gemv_tr(1.0, &j, &r, 1.0);
 }
 
 /// Solves `(JᵀJ + μI) δ = −Jᵀr`; `None` when the damped matrix is not positive definite.
