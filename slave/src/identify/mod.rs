@@ -9,7 +9,7 @@
 //!   early stopping after 6 validation failures.
 //! - [`dnn`]: seed 003's 6D compensation network (three fully connected layers of 8),
 //!   trained by Adam with early stopping.
-//! - [`narx`]: seed 002's NARX force estimator (open-loop training, closed-loop use).
+//! - [`narx`]: seed 002's NARX force estimator (open-loop training, then closed-loop training by real-time recurrent learning; closed-loop use, streaming by `NarxEstimator`).
 //! - [`pairs`]: the input checks the orientation → force methods share.
 //! - [`metrics`]: per-axis RMSE (seed 000 eqs. 9–10) and Euclidean error statistics (seed
 //!   003 Table I).

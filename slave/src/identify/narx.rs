@@ -12,11 +12,13 @@
 //! - **Episodes.** The data come in insertion cycles ([`Cycle`]); delays never cross a
 //!   cycle: in each cycle the first regressor is at `t = d`, and the state restarts.
 //! - **Training** (`narx_train.rs`), by Levenberg–Marquardt ([`super::lm`]) on the
-//!   normalised output error, analytic Jacobians: first **open loop** (series-parallel:
-//!   the past outputs in the regressor are the MEASURED ones), early-stopped on the
-//!   open-loop validation error; then **closed loop** (parallel: the network's own past
-//!   estimates fed back, the Jacobian by real-time recurrent learning), early-stopped on
-//!   the closed-loop validation error, since that is how the model is used.
+//!   normalised output error, analytic Jacobians, in two stages: **open loop**
+//!   (series-parallel, as seed 002 trains: the past outputs in the regressor are the
+//!   MEASURED ones), early-stopped on the open-loop validation error; and **closed loop**
+//!   (parallel: the network's own past estimates fed back, as the model is used; the
+//!   Jacobian by real-time recurrent learning, `narx_closed_loop.rs`), early-stopped on
+//!   the closed-loop validation error, from the initial weights. The weights with the
+//!   lower closed-loop validation error are kept ([`NarxModel::weights`]).
 //! - **Validation.** Cycles 3, 7, 11, … (every [`VALIDATION_EVERY`]-th; the last cycle when
 //!   there are fewer) are held out; each stage stops after [`MAX_VALIDATION_FAILURES`]
 //!   consecutive failures and keeps its best weights.
@@ -44,6 +46,8 @@ mod check;
 mod closed_loop;
 #[path = "narx_metrics.rs"]
 mod figures;
+#[path = "narx_open_loop.rs"]
+mod open_loop;
 #[path = "narx_stream.rs"]
 mod stream;
 #[path = "narx_train.rs"]
@@ -63,10 +67,9 @@ pub const VALIDATION_EVERY: usize = 4;
 /// default).
 pub const MAX_VALIDATION_FAILURES: usize = 6;
 
-/// The simulation horizons (estimates per window, `None`: the whole cycle) of the
-/// closed-loop training stages, in order (module docs): 40 ms, 200 ms, 1 s at 200 Hz,
-/// then the parallel configuration proper.
-pub const CLOSED_LOOP_HORIZONS: [Option<usize>; 4] = [Some(8), Some(40), Some(200), None];
+/// Weight decay λ of the closed-loop stage: `½ λ ‖p‖²` added to the cost `½ Σ r²` (weights
+/// of the normalised network, whose residual per sample is about 0.05 once trained).
+pub const CLOSED_LOOP_WEIGHT_DECAY: f64 = 0.01;
 
 /// Fewest cycles [`fit`] accepts: one to train on, one to validate on.
 pub const MIN_CYCLES: usize = 2;
@@ -113,7 +116,8 @@ pub fn split_cycles(inputs: &[[f64; N_INPUTS]], outputs: &[f64], cycle_id: &[f64
 }
 
 /// Network size, delays and training budget. The default is seed 002's network (15
-/// hidden units, d = 2) trained open then closed loop.
+/// hidden units, d = 2); on the simulator's needle data (about 5800 training samples) it
+/// trains in about 15–30 s on two cores.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct NarxConfig {
     /// Hidden `tansig` units (seed 002: 15).
@@ -122,7 +126,7 @@ pub struct NarxConfig {
     pub delays: usize,
     /// Seed of the initial weights.
     pub seed: u64,
-    /// Largest number of open-loop (series-parallel) Levenberg–Marquardt steps.
+    /// Largest number of Levenberg–Marquardt steps of each stage (open loop, closed loop).
     pub max_iterations: usize,
 }
 
@@ -146,9 +150,16 @@ pub struct NarxModel {
     pub delays: usize,
     /// What the open-loop stage did (costs in normalised units, training set).
     pub report: LmReport,
-    /// What each closed-loop stage did (empty in files written before they existed).
+    /// What the closed-loop stage did (costs: the normalised simulation error of the
+    /// training cycles plus the weight decay); `None` in files written before it existed.
     #[serde(default)]
-    pub closed_loop: Vec<ClosedLoopStage>,
+    pub closed_loop_report: Option<LmReport>,
+    /// The weights the selection compared (empty in files written before it existed).
+    #[serde(default)]
+    pub candidates: Vec<Candidate>,
+    /// Which of them the network holds.
+    #[serde(default)]
+    pub weights: NarxWeights,
     /// Regressors (samples) trained on.
     pub train_samples: usize,
     /// Regressors (samples) validated on.
@@ -157,15 +168,25 @@ pub struct NarxModel {
     pub validation_cycles: Vec<usize>,
 }
 
-/// One closed-loop training stage: its horizon and what the solver did (costs: the
-/// normalised simulation error of the training windows).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ClosedLoopStage {
-    /// Estimates per simulation window; `None`: the whole cycle.
-    pub horizon: Option<usize>,
-    /// The solver's report (validation: the full closed-loop error of the validation
-    /// cycles).
-    pub report: LmReport,
+/// Where a model's weights come from (`narx_train.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NarxWeights {
+    /// The open-loop (series-parallel) fit: all that models trained before the closed-loop
+    /// stage existed hold.
+    #[default]
+    OpenLoop,
+    /// The closed-loop (parallel) fit.
+    ClosedLoop,
+}
+
+/// A candidate of the final selection and its score.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    /// Which weights.
+    pub weights: NarxWeights,
+    /// Their closed-loop RMSE on the validation cycles (N).
+    pub validation_rmse: f64,
 }
 
 /// Number of regressor values for `delays`: `5 (d + 1) + d`.
@@ -198,8 +219,8 @@ pub fn validation_cycles(n: usize) -> Vec<usize> {
 }
 
 /// Trains the NARX model of the module docs on `cycles` (training and validation cycles
-/// chosen by [`validation_cycles`]): open loop, then closed loop, each stage with early
-/// stopping on its own validation error.
+/// chosen by [`validation_cycles`]): open loop and closed loop, each stage early-stopped
+/// on its own validation error, keeping the weights that are better in closed loop.
 pub fn fit(cycles: &[Cycle], cfg: &NarxConfig) -> Result<NarxModel, NarxError> {
     check::check(cycles, cfg)?;
     let val_idx = validation_cycles(cycles.len());
@@ -218,7 +239,9 @@ pub fn fit(cycles: &[Cycle], cfg: &NarxConfig) -> Result<NarxModel, NarxError> {
         net: out.net,
         delays: cfg.delays,
         report: out.open_loop,
-        closed_loop: out.closed_loop,
+        closed_loop_report: Some(out.closed_loop),
+        candidates: out.candidates,
+        weights: out.weights,
         train_samples: out.train_samples,
         validation_samples: val.iter().map(|c| c.len() - cfg.delays).sum(),
         validation_cycles: val_idx,

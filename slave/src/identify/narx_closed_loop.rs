@@ -1,6 +1,6 @@
 //! The parallel (closed-loop) training problem of the NARX network: seed 002 eq. 3 with
-//! the network's own estimates fed back, as the model is used, its residuals the
-//! simulation error and its Jacobian propagated forward through the recurrence
+//! the network's own estimates fed back, as the model is used. Its residuals are the
+//! simulation error, and its Jacobian is propagated forward through the recurrence
 //! (real-time recurrent learning, Williams & Zipser 1989):
 //!
 //! `s(t) = ∂g/∂p |_z(t) + Σₖ₌₁..d (∂g/∂z_yk) (σ_y / σ_yk) s(t−k)`, `s(t) = dô(t)/dp`,
@@ -10,112 +10,82 @@
 //! outputs a simulation starts from. `∂g/∂z_i = Σⱼ W₂[j] (1 − hⱼ²) W₁[j,i]`: the `b₁` part
 //! of `∂g/∂p` times column i of `W₁`.
 //!
-//! **Horizon.** Each cycle is cut into windows of H estimates; each window is simulated
-//! from the d measured outputs before it, and is one solver block (H rows, the last window
-//! of a cycle padded with zero rows). H at least a cycle's length is the plain parallel
-//! problem. A short H is the k-step-ahead prediction error of the identification
-//! literature (multiple shooting): it bounds how far an error, and a sensitivity, can grow
-//! through the loop, so the solver can start from an open-loop fit whose closed loop is
-//! unstable, where the full-horizon Jacobian overflows.
+//! - **Blocks.** One solver block per cycle, simulated from the cycle's d measured first
+//!   outputs, with as many rows as the longest cycle has estimates (a shorter cycle's last
+//!   rows are zero: they change nothing but cost solver time, in proportion to how uneven
+//!   the cycle lengths are).
+//! - **Weight decay.** With `λ > 0`, extra blocks hold the rows `√λ pᵢ` (ridge, on the
+//!   weights of the normalised network), a mild regulariser of the recurrent fit.
 
 use super::{regressor, regressor_len, Cycle, N_INPUTS};
 use crate::identify::lm::Problem;
 use crate::identify::mlp::{Mlp, Weights};
 
-/// One simulation window: cycle, first sample (its d outputs are the measured start),
-/// end (exclusive).
-#[derive(Debug, Clone, Copy)]
-struct Window {
-    cycle: usize,
-    start: usize,
-    end: usize,
-}
-
-/// The closed-loop simulation error of windows of cycles, in normalised units.
+/// The closed-loop simulation error of whole cycles in normalised units, plus the weight
+/// decay.
 pub(super) struct ClosedLoop<'a> {
     net: &'a Mlp,
     cycles: Vec<&'a Cycle>,
-    windows: Vec<Window>,
     d: usize,
     rows: usize,
-    /// `σ_y / σ_yk`, k = 1 … d: how a normalised output moves the normalised input
-    /// that holds it k samples later.
+    /// `σ_y / σ_yk`, k = 1 … d: how a normalised output moves the normalised input that
+    /// holds it k samples later.
     feedback: Vec<f64>,
-    pub decay: f64,
-}
-
-/// The windows of `horizon` estimates of cycles of these lengths (each > d).
-fn windows(lengths: impl Iterator<Item = usize>, d: usize, horizon: usize) -> Vec<Window> {
-    let mut out = Vec::new();
-    for (cycle, n) in lengths.enumerate() {
-        let mut start = 0;
-        while start + d < n {
-            let end = n.min(start.saturating_add(d).saturating_add(horizon));
-            out.push(Window { cycle, start, end });
-            start = end - d;
-        }
-    }
-    out
+    /// `√λ`.
+    decay: f64,
 }
 
 impl<'a> ClosedLoop<'a> {
-    /// The problem of `cycles` (checked, longer than d) cut into windows of `horizon`
-    /// (≥ 1) estimates, with `net`'s shape and normalisations; the weights are the
-    /// solver's.
-    pub(super) fn new(net: &'a Mlp, cycles: Vec<&'a Cycle>, d: usize, horizon: usize) -> Self {
-        let windows = windows(cycles.iter().map(|c| c.len()), d, horizon.max(1));
-        let rows = windows.iter().map(|w| w.end - w.start - d).max();
+    /// The problem of `cycles` (checked, longer than d) with weight decay `lambda` (≥ 0)
+    /// and `net`'s shape and normalisations; the weights are the solver's.
+    pub(super) fn new(net: &'a Mlp, cycles: &[&'a Cycle], d: usize, lambda: f64) -> Self {
+        let rows = cycles.iter().map(|c| c.len() - d).max();
         let first = N_INPUTS * (d + 1);
         let feedback = (0..d)
             .map(|k| net.output.std[0] / net.input.std[first + k])
             .collect();
         Self {
             net,
-            cycles,
-            windows,
+            cycles: cycles.to_vec(),
             d,
             rows: rows.unwrap_or(0),
             feedback,
-            decay: 0.0,
+            decay: lambda.max(0.0).sqrt(),
         }
     }
 
-    fn penalty_blocks(&self) -> usize {
-        if self.decay > 0.0 {
-            self.net.shape().n_params().div_ceil(self.rows)
-        } else {
-            0
+    /// Blocks of weight-decay rows after the cycles.
+    fn decay_blocks(&self) -> usize {
+        match self.decay > 0.0 && self.rows > 0 {
+            true => self.net.shape().n_params().div_ceil(self.rows),
+            false => 0,
         }
     }
 
-    fn penalty(&self, p: &[f64], k: usize, r: &mut [f64], jac: Option<&mut [f64]>) {
+    /// Decay block `k`: rows `√λ pᵢ`, `i = k · rows …`, and their Jacobian.
+    fn decay_rows(&self, p: &[f64], k: usize, r: &mut [f64], mut jac: Option<&mut [f64]>) {
         let n = p.len();
         r.fill(0.0);
-        let mut jac = jac;
         if let Some(j) = jac.as_deref_mut() {
             j.fill(0.0);
         }
-        for i in 0..self.rows {
-            let idx = k * self.rows + i;
-            if idx >= n {
-                break;
-            }
-            r[i] = self.decay * p[idx];
+        let first = k * self.rows;
+        for (row, i) in (first..n.min(first + self.rows)).enumerate() {
+            r[row] = self.decay * p[i];
             if let Some(j) = jac.as_deref_mut() {
-                j[i * n + idx] = self.decay;
+                j[row * n + i] = self.decay;
             }
         }
     }
 
-    /// Simulates window `w` closed loop at weights `p` (seed 002 eq. 3 with the estimate
-    /// fed back): the normalised errors into `r` (row `t − start − d`), and with `jac` the
+    /// Simulates cycle `c` closed loop at weights `p` (seed 002 eq. 3 with the estimate
+    /// fed back): the normalised errors into `r` (row `t − d`), and with `jac` the
     /// real-time recurrent sensitivities `s(t)` of the module docs (row-major).
-    fn simulate(&self, p: &[f64], w: Window, r: &mut [f64], mut jac: Option<&mut [f64]>) {
+    fn simulate(&self, p: &[f64], c: &Cycle, r: &mut [f64], mut jac: Option<&mut [f64]>) {
         let (d, net) = (self.d, self.net);
         let weights = net.shape().weights(p);
         let (mu, sigma) = (net.output.mean[0], net.output.std[0]);
-        let c = self.cycles[w.cycle];
-        let (inputs, outputs) = (&c.inputs[w.start..w.end], &c.outputs[w.start..w.end]);
+        let (inputs, outputs) = (&c.inputs[..], &c.outputs[..]);
         let mut y: Vec<f64> = outputs[..d].to_vec();
         let (mut x, mut z) = (vec![0.0; regressor_len(d)], vec![0.0; regressor_len(d)]);
         let mut gains = vec![0.0; d];
@@ -137,7 +107,7 @@ impl<'a> ClosedLoop<'a> {
     }
 
     /// Row `row` of the sensitivities (module docs' recurrence) and the output `o`, the
-    /// earlier rows of `jac` being those of the same window.
+    /// earlier rows of `jac` being those of the same cycle.
     fn sensitivity(
         &self,
         w: &Weights,
@@ -172,7 +142,7 @@ impl Problem for ClosedLoop<'_> {
     }
 
     fn n_blocks(&self) -> usize {
-        self.windows.len() + self.penalty_blocks()
+        self.cycles.len() + self.decay_blocks()
     }
 
     fn block_rows(&self) -> usize {
@@ -180,18 +150,21 @@ impl Problem for ClosedLoop<'_> {
     }
 
     fn residuals(&self, p: &[f64], b: usize, r: &mut [f64]) {
-        if b >= self.windows.len() {
-            return self.penalty(p, b - self.windows.len(), r, None);
+        match self.cycles.get(b) {
+            Some(c) => self.simulate(p, c, r, None),
+            None => self.decay_rows(p, b - self.cycles.len(), r, None),
         }
-        self.simulate(p, self.windows[b], r, None);
     }
 
     fn residuals_and_jacobian(&self, p: &[f64], b: usize, r: &mut [f64], jac: &mut [f64]) -> bool {
-        if b >= self.windows.len() {
-            self.penalty(p, b - self.windows.len(), r, Some(jac));
-            return true;
+        match self.cycles.get(b) {
+            Some(c) => self.simulate(p, c, r, Some(jac)),
+            None => self.decay_rows(p, b - self.cycles.len(), r, Some(jac)),
         }
-        self.simulate(p, self.windows[b], r, Some(jac));
         true
     }
 }
+
+#[cfg(test)]
+#[path = "narx_closed_loop_tests.rs"]
+mod tests;

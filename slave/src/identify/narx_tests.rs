@@ -1,6 +1,5 @@
-use super::train::regressors;
+use super::open_loop::regressors;
 use super::*;
-use crate::identify::metrics;
 use crate::identify::mlp::SplitMix64;
 
 /// `y(t) = 0.8 y(t−1) + 0.5 u₀(t) + 0.3 tanh(2 u₁(t))`: first-order, with a nonlinear
@@ -83,16 +82,15 @@ fn learns_a_first_order_system_and_simulates_new_cycles() {
 }
 
 #[test]
-fn open_loop_beats_or_matches_closed_loop_and_uses_measured_outputs() {
+fn open_loop_uses_measured_outputs_and_closed_loop_its_own() {
     let train = cycles(4, 200, 5);
     let model = fit(&train, &CFG).unwrap();
     let mut c = cycles(1, 200, 6).remove(0);
     let open = model.predict_open_loop(&c).unwrap();
     let closed = model.predict_closed_loop(&c).unwrap();
     assert_eq!(open.len(), c.len());
-    let e_open = metrics::rmse(&open, &c.outputs).unwrap();
-    let e_closed = metrics::rmse(&closed, &c.outputs).unwrap();
-    assert!(e_open <= e_closed + 1e-9, "{e_open} {e_closed}");
+    assert_eq!(open[..2], closed[..2]);
+    assert_ne!(open[2..], closed[2..]);
     // Changing a measured output at t changes the open-loop prediction at t + 1 (and only
     // from there), but not the closed-loop one after the first d samples.
     c.outputs[100] += 1.0;
@@ -100,6 +98,106 @@ fn open_loop_beats_or_matches_closed_loop_and_uses_measured_outputs() {
     assert_eq!(open[..101], open2[..101]);
     assert_ne!(open[101], open2[101]);
     assert_eq!(closed, model.predict_closed_loop(&c).unwrap());
+}
+
+/// Gaussian samples by Box–Muller.
+fn gauss(rng: &mut SplitMix64) -> f64 {
+    let (a, b) = (rng.uniform().max(1e-300), rng.uniform());
+    (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+}
+
+#[test]
+fn closed_loop_training_removes_the_equation_error_bias() {
+    // With noise on the measured outputs, the open-loop (equation-error) fit regresses on
+    // noisy past outputs and is biased; the closed-loop (output-error) fit is not.
+    let noise = 0.3;
+    let mut rng = SplitMix64::new(21);
+    let noisy = |mut c: Cycle, rng: &mut SplitMix64| {
+        c.outputs.iter_mut().for_each(|y| *y += noise * gauss(rng));
+        c
+    };
+    let train: Vec<Cycle> = cycles(8, 250, 1)
+        .into_iter()
+        .map(|c| noisy(c, &mut rng))
+        .collect();
+    let model = fit(&train, &CFG).unwrap();
+    let [open, closed] = [0, 1].map(|i| model.candidates[i]);
+    println!("{open:?} {closed:?}");
+    assert_eq!(open.weights, NarxWeights::OpenLoop);
+    assert_eq!(
+        (closed.weights, model.weights),
+        (NarxWeights::ClosedLoop, NarxWeights::ClosedLoop)
+    );
+    assert!(closed.validation_rmse < open.validation_rmse);
+    // Against the noise-free truth of new cycles, the closed loop filters the noise out.
+    let (mut pred, mut truth) = (Vec::new(), Vec::new());
+    for c in cycles(3, 300, 99) {
+        let mut start = noisy(c.clone(), &mut rng);
+        start.outputs[..2].copy_from_slice(&c.outputs[..2]);
+        pred.extend_from_slice(&model.predict_closed_loop(&start).unwrap()[2..]);
+        truth.extend_from_slice(&c.outputs[2..]);
+    }
+    let m = evaluate(&pred, &truth).unwrap();
+    println!("against the truth: {m:?}");
+    assert!(m.rmse < 0.5 * noise, "{m:?}");
+    assert!(closed.validation_rmse < 1.2 * noise, "{closed:?}");
+}
+
+#[test]
+fn the_estimator_is_the_closed_loop_sample_for_sample() {
+    let model = fit(&cycles(3, 150, 31), &CFG).unwrap();
+    let c = cycles(2, 120, 32);
+    let mut est = model
+        .estimator()
+        .with_initial_outputs(&c[0].outputs[..2])
+        .unwrap();
+    assert_eq!(est.delays(), 2);
+    for _ in 0..2 {
+        let streamed: Vec<f64> = c[0].inputs.iter().map(|u| est.step(u)).collect();
+        assert_eq!(streamed, model.predict_closed_loop(&c[0]).unwrap());
+        est.reset();
+    }
+    // By default a cycle starts from zero outputs.
+    let mut at_rest = c[1].clone();
+    at_rest.outputs[..2].fill(0.0);
+    let mut est = model.estimator();
+    let streamed: Vec<f64> = at_rest.inputs.iter().map(|u| est.step(u)).collect();
+    assert_eq!(streamed, model.predict_closed_loop(&at_rest).unwrap());
+    let wrong = model.estimator().with_initial_outputs(&[1.0]).unwrap_err();
+    assert_eq!(
+        wrong,
+        NarxError::InitialOutputs {
+            found: 1,
+            delays: 2
+        }
+    );
+    assert!(model
+        .estimator()
+        .with_initial_outputs(&[0.0, f64::NAN])
+        .is_err());
+}
+
+#[test]
+fn old_model_files_load_as_open_loop_models() {
+    let model = fit(
+        &cycles(2, 120, 41),
+        &NarxConfig {
+            max_iterations: 3,
+            ..CFG
+        },
+    )
+    .unwrap();
+    let mut json = serde_json::to_value(&model).unwrap();
+    let fields = json.as_object_mut().unwrap();
+    for new in ["closed_loop_report", "candidates", "weights"] {
+        assert!(fields.remove(new).is_some(), "{new}");
+    }
+    let old: NarxModel = serde_json::from_value(json).unwrap();
+    assert_eq!(old.weights, NarxWeights::OpenLoop);
+    assert!(old.closed_loop_report.is_none() && old.candidates.is_empty());
+    assert_eq!(old.net, model.net);
+    assert_eq!(NarxConfig::default().hidden, 15);
+    assert_eq!(NarxConfig::default().delays, 2);
 }
 
 #[test]
@@ -233,6 +331,10 @@ fn metrics_of_a_hand_computed_example() {
     assert!((m.slope - 2.0).abs() < 1e-12 && (m.intercept - 1.0).abs() < 1e-12);
     assert!((m.error_mean - 2.0).abs() < 1e-12 && (m.error_std - 1.0).abs() < 1e-12);
     assert!((m.rmse - (14.0f64 / 3.0).sqrt()).abs() < 1e-12);
+    assert!((m.r - 1.0).abs() < 1e-12);
+    let anti = evaluate(&[2.0, 1.0, 0.5], &[0.0, 1.0, 2.0]).unwrap();
+    assert!(anti.r < -0.9 && anti.r > -1.0, "{anti:?}");
+    assert!(evaluate(&[1.0, 1.0], &[0.0, 1.0]).unwrap().r.is_nan());
     assert_eq!(
         evaluate(&[1.0, 2.0], &[1.0, 1.0]),
         Err(NarxError::ConstantTarget)

@@ -71,9 +71,9 @@ pub struct IdentifyArgs {
     /// Seed of the networks' initial weights and splits.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Largest number of Levenberg–Marquardt steps (ann, narx).
-    #[arg(long, default_value_t = 500, value_name = "N")]
-    pub max_iterations: usize,
+    /// Largest number of Levenberg–Marquardt steps (ann: 500; narx: 100 per stage).
+    #[arg(long, value_name = "N")]
+    pub max_iterations: Option<usize>,
     /// Also write every figure printed as JSON.
     #[arg(long, value_name = "REPORT.json")]
     pub report_json: Option<PathBuf>,
@@ -145,6 +145,11 @@ fn frame(arg: FrameArg, path: &Path) -> OrientationFrame {
 fn settings(a: &IdentifyArgs) -> Result<Settings, IdentifyError> {
     if a.hidden == Some(0) {
         return Err(IdentifyError::Usage("--hidden must be at least 1".into()));
+    }
+    if a.max_iterations == Some(0) {
+        return Err(IdentifyError::Usage(
+            "--max-iterations must be at least 1".into(),
+        ));
     }
     if a.max_rows == Some(0) {
         return Err(IdentifyError::Usage("--max-rows must be at least 1".into()));
@@ -296,21 +301,26 @@ pub fn run(a: &IdentifyArgs) -> Result<Vec<MethodResult>, IdentifyError> {
         return sweep::run(a, &s, &train, test.as_ref()).map(|_| Vec::new());
     }
     let (plan, skipped) = plan(a.method, &train)?;
+    let frame = match s.frame {
+        OrientationFrame::Flange => "flange",
+        OrientationFrame::Sensor => "sensor",
+    };
+    let calibrated = if s.sensor_in_flange.is_some() {
+        ", calibration applied"
+    } else {
+        ""
+    };
+    let orientation = match train.column("qw") {
+        Ok(_) => format!(" (orientation columns: {frame} frame{calibrated})"),
+        Err(_) => String::new(),
+    };
+    let testing = test.as_ref().map_or(String::new(), |t| {
+        format!("; testing on {} rows from {}", t.rows(), t.path().display())
+    });
     println!(
-        "{} rows from {} (orientation columns: {} frame{}){}",
+        "{} rows from {}{orientation}{testing}",
         train.rows(),
-        a.train.display(),
-        match s.frame {
-            OrientationFrame::Flange => "flange",
-            OrientationFrame::Sensor => "sensor",
-        },
-        s.sensor_in_flange
-            .map_or(String::new(), |_| ", calibration applied".into()),
-        test.as_ref().map_or(String::new(), |t| format!(
-            "; testing on {} rows from {}",
-            t.rows(),
-            t.path().display()
-        ))
+        a.train.display()
     );
     if !skipped.is_empty() {
         println!("skipped: {}", skipped.join(", "));

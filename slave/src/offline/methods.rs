@@ -126,8 +126,9 @@ pub struct Settings {
     pub instrument_mass_kg: f64,
     /// Seed of initial weights and splits.
     pub seed: u64,
-    /// Largest number of Levenberg–Marquardt steps (`ann`, `narx`).
-    pub max_iterations: usize,
+    /// Largest number of Levenberg–Marquardt steps (`ann`: [`ANN_MAX_ITERATIONS`];
+    /// `narx`: per stage, its default 100); `None`: the default.
+    pub max_iterations: Option<usize>,
 }
 
 impl Default for Settings {
@@ -139,18 +140,15 @@ impl Default for Settings {
             hidden: None,
             instrument_mass_kg: 0.0,
             seed: 1,
-            max_iterations: 500,
+            max_iterations: None,
         }
     }
 }
 
 /// The paper's hidden size of seed 000's network (Table 1's best).
 pub const ANN_HIDDEN: usize = 30;
-
-/// Seed 002's NARX hidden units.
-pub const NARX_HIDDEN: usize = 15;
-/// Seed 002's NARX delays d.
-pub const NARX_DELAYS: usize = 2;
+/// Default largest number of Levenberg–Marquardt steps of `ann`.
+pub const ANN_MAX_ITERATIONS: usize = 500;
 
 /// Why a method failed on the data (each method's own error).
 #[derive(Debug, thiserror::Error)]
@@ -250,7 +248,8 @@ pub fn train_with_progress(
             let q = samples::quaternion_arrays(&samples::orientations(t, None)?);
             let f = samples::arrays(&samples::forces(t)?);
             let hidden = s.hidden.unwrap_or(ANN_HIDDEN);
-            let m = ann::fit_with_progress((&q, &f), hidden, s.seed, s.max_iterations, progress)?;
+            let steps = s.max_iterations.unwrap_or(ANN_MAX_ITERATIONS);
+            let m = ann::fit_with_progress((&q, &f), hidden, s.seed, steps, progress)?;
             ToolModel::Ann(m)
         }
         Method::Ls => {
@@ -281,11 +280,12 @@ pub fn train_with_progress(
             ToolModel::Dnn(dnn::fit_with_progress(&samples, &cfg, progress)?)
         }
         Method::Narx => {
+            let d = narx::NarxConfig::default();
             let cfg = narx::NarxConfig {
-                hidden: s.hidden.unwrap_or(NARX_HIDDEN),
-                delays: NARX_DELAYS,
+                hidden: s.hidden.unwrap_or(d.hidden),
                 seed: s.seed,
-                max_iterations: s.max_iterations,
+                max_iterations: s.max_iterations.unwrap_or(d.max_iterations),
+                ..d
             };
             ToolModel::Narx(narx::fit(&samples::needle_cycles(t)?, &cfg)?)
         }
