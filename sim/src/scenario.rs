@@ -120,7 +120,6 @@ impl Validate for Scenario {
         self.slave.mapping.validate(src, "slave.mapping")?;
         self.slave.safety.validate(src, "slave.safety")?;
         self.slave.robot.validate(src, "slave.robot")?;
-        let f = self.slave.compensation.motion_filter_s;
-        check_range(src, "slave.compensation", "motion_filter_s", f, 1e-4, 1.0)
+        self.slave.compensation.validate(src, "slave.compensation")
     }
 }

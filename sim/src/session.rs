@@ -98,7 +98,7 @@ fn build(sc: &Scenario, clock: &VirtualClock) -> Result<(Master, Slave), Session
     let m = &sc.master;
     let master = MasterSite::new(device, lm, s.rate_hz, s.status_hz, &m.haptics, &m.safety);
     let slave = SlaveSite::new(robot, ls, s.rate_hz, s.status_hz, &sl.mapping, &sl.safety)
-        .with_compensator(compensator);
+        .with_compensator(compensator, sl.compensation.contact_threshold_n);
     Ok((master, slave))
 }
 

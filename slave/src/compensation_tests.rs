@@ -1,25 +1,12 @@
 use super::*;
-use crate::identify::ls::LsModel;
 use crate::tool_model::ModelFile;
 use std::path::Path;
 
 const DT: f64 = 1e-3;
 
 fn ls_file(frame: OrientationFrame, trained_with: Option<[f64; 4]>) -> ModelFile {
-    let m = LsModel {
-        force_offset_n: Vector3::new(0.4, -0.3, 1.2),
-        torque_offset_nm: Vector3::new(0.02, -0.01, 0.0),
-        weight_base_n: Vector3::new(0.0, 0.0, -4.0),
-        mass_kg: 4.0 / 9.81,
-        com_m: Vector3::new(0.002, -0.001, 0.06),
-        reference_insertion_m: 0.0,
-        instrument_mass_kg: 0.0,
-        force_singular_values: vec![1.0],
-        torque_singular_values: vec![1.0],
-        force_fit_rms_n: 0.0,
-        torque_fit_rms_nm: 0.0,
-    };
-    let mut f = ModelFile::new(ToolModel::Ls(m), Path::new("t.csv"), 37);
+    let model = ToolModel::Ls(crate::tool_model::tests::ls_model());
+    let mut f = ModelFile::new(model, Path::new("t.csv"), 37);
     f.orientation = frame;
     f.sensor_in_flange = trained_with;
     f

@@ -103,6 +103,36 @@ pub struct CompensationSection {
     /// Low-pass time constant of the velocity and acceleration estimate (s).
     #[serde(default = "d_filter")]
     pub motion_filter_s: f64,
+    /// An interaction force above this norm (N) sets the feedback's contact flag: keep it
+    /// above the compensated reading's noise.
+    #[serde(default = "d_contact")]
+    pub contact_threshold_n: f64,
+}
+
+fn d_contact() -> f64 {
+    crate::site::CONTACT_N
+}
+
+impl CompensationSection {
+    /// Checks the values.
+    pub fn validate(&self, src: &Source, table: &str) -> Result<(), ConfigError> {
+        check_range(
+            src,
+            table,
+            "motion_filter_s",
+            self.motion_filter_s,
+            1e-4,
+            1.0,
+        )?;
+        check_range(
+            src,
+            table,
+            "contact_threshold_n",
+            self.contact_threshold_n,
+            0.0,
+            100.0,
+        )
+    }
 }
 
 impl Default for CompensationSection {
@@ -111,6 +141,7 @@ impl Default for CompensationSection {
             model: None,
             calibration: None,
             motion_filter_s: d_filter(),
+            contact_threshold_n: d_contact(),
         }
     }
 }
@@ -191,7 +222,6 @@ impl Validate for SlaveConfig {
         self.mapping.validate(src, "mapping")?;
         self.safety.validate(src, "safety")?;
         self.robot.validate(src, "robot")?;
-        let f = self.compensation.motion_filter_s;
-        check_range(src, "compensation", "motion_filter_s", f, 1e-4, 1.0)
+        self.compensation.validate(src, "compensation")
     }
 }

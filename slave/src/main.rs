@@ -86,7 +86,7 @@ fn main() -> Result<()> {
     let started = start_site(Site::Slave, &args, &mut cfg.zenoh, &cfg.keys, &cfg.site)?;
     let (s, m) = (&cfg.site, &cfg.mapping);
     let site = SlaveSite::new(robot, started.link, s.rate_hz, s.status_hz, m, &cfg.safety)
-        .with_compensator(compensator);
+        .with_compensator(compensator, cfg.compensation.contact_threshold_n);
     run_process(
         site,
         started.clock,

@@ -16,8 +16,8 @@ use crate::config::MappingSection;
 use crate::core::{SlaveCore, SlaveCoreConfig, SlaveInput, SlaveOutput};
 use teleop_shared::config::SafetySection;
 
-/// A force above this norm (N) counts as contact.
-const CONTACT_N: f64 = 0.1;
+/// By default, an interaction force above this norm (N) counts as contact.
+pub const CONTACT_N: f64 = 0.1;
 
 /// What the slave did in its latest tick, for traces and plots.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,6 +39,7 @@ pub struct SlaveSite<R, L: SiteLink> {
     io: SiteIo<L>,
     dt: f64,
     compensator: Compensator,
+    contact_n: f64,
     last_ns: Option<u64>,
     device_errors: u64,
     last: Option<SlaveTrace>,
@@ -79,6 +80,7 @@ where
             ),
             dt: 1.0 / rate_hz,
             compensator: Compensator::rotation_only(UnitQuaternion::identity()),
+            contact_n: CONTACT_N,
             last_ns: None,
             device_errors: 0,
             last: None,
@@ -86,9 +88,11 @@ where
     }
 
     /// The site with `compensator` turning raw readings into interaction wrenches (the
-    /// default only passes the reading on, sensor frame = flange frame).
-    pub fn with_compensator(mut self, compensator: Compensator) -> Self {
+    /// default only passes the reading on, sensor frame = flange frame), and a force above
+    /// `contact_n` (N) flagged as contact.
+    pub fn with_compensator(mut self, compensator: Compensator, contact_n: f64) -> Self {
         self.compensator = compensator;
+        self.contact_n = contact_n;
         self
     }
 
@@ -138,7 +142,7 @@ where
             self.device_errors += 1;
         }
         out.flags
-            .set(FeedbackFlags::CONTACT, wrench.force.norm() > CONTACT_N);
+            .set(FeedbackFlags::CONTACT, wrench.force.norm() > self.contact_n);
         if presence != Presence::Unknown {
             self.io.send_control(now_ns, |header, echo| Feedback {
                 header,

@@ -247,4 +247,4 @@ fn parse<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T, M
 
 #[cfg(test)]
 #[path = "tool_model_tests.rs"]
-mod tests;
+pub(crate) mod tests;

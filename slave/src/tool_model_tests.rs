@@ -2,7 +2,8 @@ use super::*;
 use crate::identify::inertial::MotionState;
 use nalgebra::Vector3;
 
-fn ls_model() -> LsModel {
+/// A seed 001 model with round numbers (also the compensation tests' fixture).
+pub(crate) fn ls_model() -> LsModel {
     LsModel {
         force_offset_n: Vector3::new(0.5, -0.2, 1.0),
         torque_offset_nm: Vector3::new(0.01, 0.0, -0.02),

@@ -36,7 +36,7 @@ fn models(dir: &Path) -> PathBuf {
 
 fn scenario(dir: &Path, model: Option<&str>) -> Scenario {
     let comp = model.map_or(String::new(), |m| {
-        format!("[slave.compensation]\nmodel = \"{m}.json\"\n")
+        format!("[slave.compensation]\nmodel = \"{m}.json\"\ncontact_threshold_n = 0.6\n")
     });
     let text = format!(
         "[slave.robot]\nkind = \"spring-wall\"\nstart_rpy_deg = [180.0, 0.0, 0.0]\n\
@@ -75,6 +75,11 @@ fn the_session_feeds_back_the_compensated_force() {
             (r.max_env_force_n - ideal.max_env_force_n).abs() < 1.5,
             "{m}: {r:?}"
         );
+        // With the contact threshold above the compensated noise, contact is flagged about
+        // as often as with the ideal sensor.
+        let (c, c0) = (r.contact_fraction, ideal.contact_fraction);
+        println!("  contact {c:.3} of the time (ideal sensor {c0:.3})");
+        assert!((c - c0).abs() < 0.1, "{m}: {r:?}");
     }
 }
 

@@ -259,3 +259,53 @@ fn bad_data_is_refused_naming_the_line_column_or_parameter() {
     assert!(e.contains("quat.csv:3") && e.contains("norm 2.0000"), "{e}");
     assert!(!out.exists(), "no model is written for refused data");
 }
+
+#[test]
+fn a_calibration_turns_flange_orientations_into_the_sensors_for_least_squares() {
+    let dir = scratch("identify-cli-calib");
+    let pairs = generate(
+        Kind::CalibrationPairs,
+        Part::Train,
+        None,
+        &dir.join("pairs.csv"),
+    );
+    let calib = dir.join("calib.json");
+    let o = Command::new(bin("teleop-slave"))
+        .args(["calibrate", "--data"])
+        .arg(&pairs)
+        .arg("--out")
+        .arg(&calib)
+        .output()
+        .unwrap();
+    ok(&o);
+    // The same simulated sensor (15° and −10° off the flange) in free motion.
+    let train = generate(
+        Kind::FreeMotion,
+        Part::Train,
+        Some(4000),
+        &dir.join("fm.csv"),
+    );
+    let out = dir.join("ls.json");
+    let e = err(&identify(
+        &["--method", "ls"],
+        &[("--train", &train), ("--out", &out)],
+    ));
+    assert!(e.contains("no --calibration was given"), "{e}");
+    let report = dir.join("r.json");
+    let files = [
+        ("--train", train.as_path()),
+        ("--out", &out),
+        ("--calibration", &calib),
+        ("--report-json", &report),
+    ];
+    let text = ok(&identify(&["--method", "ls"], &files));
+    assert!(text.contains("calibration applied"), "{text}");
+    let f = json(&out);
+    assert_eq!(f["orientation"], "sensor");
+    assert!(f["sensor_in_flange"].is_array());
+    let mean = json(&report)[0]["train"]["scores"]["force_rmse"]["mean"]
+        .as_f64()
+        .unwrap();
+    println!("ls with the calibration: training ε̄ {mean:.4} N");
+    assert!(mean < 0.2, "{mean}");
+}

@@ -11,59 +11,21 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use teleop_sim::dataset::{self, Kind, Options, Part};
 use teleop_slave::identify::dnn::{self, DnnConfig};
-use teleop_slave::identify::inertial::{self, InertialConfig, MotionSample, MotionState};
+use teleop_slave::identify::inertial::{self, InertialConfig, MotionSample};
 use teleop_slave::identify::ls::{self, LsConfig, StaticSample};
 use teleop_slave::identify::metrics::{self, WrenchErrors};
 use teleop_slave::offline::data::DataTable;
+use teleop_slave::offline::samples;
 use teleop_tests::scratch;
 
 /// Samples per part.
 const SAMPLES: usize = 30_000;
 
-/// The motion samples of a dynamic-motion CSV.
+/// The motion samples of a dynamic-motion CSV, read as `teleop-slave identify` reads them.
 fn load(path: &Path) -> Vec<MotionSample> {
-    let table = DataTable::load(path).unwrap();
-    let c = table
-        .columns([
-            "qw",
-            "qx",
-            "qy",
-            "qz",
-            "angular_velocity_x",
-            "angular_velocity_y",
-            "angular_velocity_z",
-            "linear_acceleration_x",
-            "linear_acceleration_y",
-            "linear_acceleration_z",
-            "angular_acceleration_x",
-            "angular_acceleration_y",
-            "angular_acceleration_z",
-            "fx",
-            "fy",
-            "fz",
-            "tx",
-            "ty",
-            "tz",
-        ])
-        .unwrap();
-    let v = |k: usize, i: usize| Vector3::new(c[k][i], c[k + 1][i], c[k + 2][i]);
-    (0..table.rows())
-        .map(|i| MotionSample {
-            state: MotionState {
-                orientation: UnitQuaternion::from_quaternion(Quaternion::new(
-                    c[0][i], c[1][i], c[2][i], c[3][i],
-                )),
-                angular_velocity: v(4, i),
-                linear_acceleration: v(7, i),
-                angular_acceleration: v(10, i),
-            },
-            force: v(13, i),
-            torque: v(16, i),
-        })
-        .collect()
+    samples::motion_samples(&DataTable::load(path).unwrap(), None).unwrap()
 }
 
 fn generate(dir: &Path, part: Part) -> PathBuf {

@@ -89,10 +89,12 @@ pub enum IdentifyError {
     #[error(transparent)]
     Calibration(#[from] CalibrateError),
     /// A method failed on the data.
-    #[error("{method} on {}: {reason}", path.display())]
+    #[error("{method} on {}: {reason}{hint}", path.display())]
     Method {
         /// The method.
         method: &'static str,
+        /// What may have caused it, or empty.
+        hint: &'static str,
         /// The file it was trained on or scored on.
         path: PathBuf,
         /// Why.
@@ -123,6 +125,10 @@ pub enum IdentifyError {
     #[error(transparent)]
     Write(#[from] ModelFileError),
 }
+
+/// Said when a sensor-frame method fails on flange orientations without a calibration.
+const FLANGE_HINT: &str = " (the orientation columns are the flange's and no --calibration \
+    was given, so the sensor frame was taken as the flange frame)";
 
 /// The frame of the table's orientation columns.
 fn frame(arg: FrameArg, path: &Path) -> OrientationFrame {
@@ -255,10 +261,17 @@ fn run_method(
     out: &Path,
 ) -> Result<MethodResult, IdentifyError> {
     let (train, test) = data;
+    let hint = match (m, s.frame, s.sensor_in_flange) {
+        (Method::Ls | Method::Inertial | Method::Dnn, OrientationFrame::Flange, None) => {
+            FLANGE_HINT
+        }
+        _ => "",
+    };
     let failed = |path: &Path| {
         let path = path.to_path_buf();
         move |reason| IdentifyError::Method {
             method: m.name(),
+            hint,
             path,
             reason: Box::new(reason),
         }
@@ -339,8 +352,13 @@ pub fn run(a: &IdentifyArgs) -> Result<Vec<MethodResult>, IdentifyError> {
                 println!("wrote {}", path.display());
             }
             // `all` runs what it can and says what it could not.
-            Err(IdentifyError::Method { method, reason, .. }) if all => {
-                println!("not run: {method}: {reason}");
+            Err(IdentifyError::Method {
+                method,
+                reason,
+                hint,
+                ..
+            }) if all => {
+                println!("not run: {method}: {reason}{hint}");
             }
             Err(e) => return Err(e),
         }

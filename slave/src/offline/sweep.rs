@@ -65,6 +65,7 @@ fn one(
         let path = path.to_path_buf();
         move |reason| IdentifyError::Method {
             method: "ann",
+            hint: "",
             path,
             reason: Box::new(reason),
         }
