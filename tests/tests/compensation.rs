@@ -83,10 +83,8 @@ fn the_session_feeds_back_the_compensated_force() {
     }
 }
 
-fn run_slave(dir: &Path, model: Option<&str>) -> (bool, String, Option<serde_json::Value>) {
-    let comp = model.map_or(String::new(), |m| {
-        format!("[compensation]\nmodel = \"{m}\"\n")
-    });
+fn run_slave(dir: &Path, comp: Option<&str>) -> (bool, String, Option<serde_json::Value>) {
+    let comp = comp.map_or(String::new(), |c| format!("[compensation]\n{c}\n"));
     let cfg = dir.join("slave.toml");
     std::fs::write(
         &cfg,
@@ -119,7 +117,7 @@ fn teleop_slave_run_loads_the_model_from_its_config_and_refuses_a_bad_one() {
         |s: &Option<serde_json::Value>| s.as_ref().unwrap()["status"]["force_n"].as_f64().unwrap();
     let (ok, text, raw) = run_slave(&dir, None);
     assert!(ok, "{text}");
-    let (ok, text, comp) = run_slave(&dir, Some("ls.json"));
+    let (ok, text, comp) = run_slave(&dir, Some("model = \"ls.json\""));
     assert!(ok && text.contains("tool compensation: ls model"), "{text}");
     println!(
         "force at rest: raw {:.3} N, compensated {:.3} N",
@@ -127,7 +125,7 @@ fn teleop_slave_run_loads_the_model_from_its_config_and_refuses_a_bad_one() {
         force(&comp)
     );
     assert!(force(&raw) > 8.0 && force(&comp) < 0.5);
-    let (ok, text, _) = run_slave(&dir, Some("missing.json"));
+    let (ok, text, _) = run_slave(&dir, Some("model = \"missing.json\""));
     assert!(
         !ok && text.contains("`compensation.model`") && text.contains("missing.json"),
         "{text}"
@@ -137,6 +135,12 @@ fn teleop_slave_run_loads_the_model_from_its_config_and_refuses_a_bad_one() {
         "{\"format\": \"teleop-tool-model\", \"version\": 9}",
     )
     .unwrap();
-    let (ok, text, _) = run_slave(&dir, Some("bad.json"));
+    let (ok, text, _) = run_slave(&dir, Some("model = \"bad.json\""));
     assert!(!ok && text.contains("version Some(9)"), "{text}");
+    let calib = "model = \"ls.json\"\ncalibration = \"no-calib.json\"";
+    let (ok, text, _) = run_slave(&dir, Some(calib));
+    assert!(
+        !ok && text.contains("`compensation.calibration`") && text.contains("no-calib.json"),
+        "{text}"
+    );
 }
