@@ -8,20 +8,18 @@ use std::path::Path;
 use teleop_sim::dataset::{self, Kind, Options, Part};
 use teleop_slave::identify::cf::{self, CfError, CfOptions, Eq4Params};
 use teleop_slave::identify::metrics::{self, AxisRmse};
+use teleop_slave::identify::pairs::PairFault;
 use teleop_slave::offline::data::DataTable;
+use teleop_slave::offline::samples;
 use teleop_tests::scratch;
 
-/// Orientations `qw, qx, qy, qz` and forces `fx, fy, fz` of a free-motion CSV.
+/// Orientations `qw, qx, qy, qz` and forces `fx, fy, fz` of a free-motion CSV, read as
+/// `teleop-slave identify` reads them.
 fn load(path: &Path) -> (Vec<[f64; 4]>, Vec<[f64; 3]>) {
     let table = DataTable::load(path).unwrap();
-    let [qw, qx, qy, qz, fx, fy, fz] = table
-        .columns(["qw", "qx", "qy", "qz", "fx", "fy", "fz"])
-        .unwrap();
-    let q = (0..table.rows())
-        .map(|i| [qw[i], qx[i], qy[i], qz[i]])
-        .collect();
-    let f = (0..table.rows()).map(|i| [fx[i], fy[i], fz[i]]).collect();
-    (q, f)
+    let q = samples::orientations(&table, None).unwrap();
+    let f = samples::forces(&table).unwrap();
+    (samples::quaternion_arrays(&q), samples::arrays(&f))
 }
 
 /// Generates one part of the free-motion set; returns the CSV path and the truth JSON.
@@ -148,26 +146,29 @@ fn short_mismatched_non_finite_and_non_unit_input_is_refused() {
     let e = cf::fit(&q, &f[..9], &opts).unwrap_err();
     assert_eq!(
         e,
-        CfError::LengthMismatch {
+        CfError::Input(PairFault::LengthMismatch {
             orientations: 10,
             forces: 9
-        }
+        })
     );
     let mut bad = f.clone();
     bad[3][1] = f64::NAN;
     let e = cf::fit(&q, &bad, &opts).unwrap_err();
     assert_eq!(
         e,
-        CfError::NonFinite {
+        CfError::Input(PairFault::NonFinite {
             input: "force",
             index: 3
-        }
+        })
     );
     let mut bad = q.clone();
     bad[4] = [2.0, 0.0, 0.0, 0.0];
     let e = cf::fit(&bad, &f, &opts).unwrap_err();
     assert!(
-        matches!(e, CfError::NotUnitQuaternion { index: 4, .. }),
+        matches!(
+            e,
+            CfError::Input(PairFault::NotUnitQuaternion { index: 4, .. })
+        ),
         "{e}"
     );
     bad[4][0] = f64::INFINITY;
@@ -179,10 +180,10 @@ fn short_mismatched_non_finite_and_non_unit_input_is_refused() {
     let e = cf::predict(&p, &bad, [0.0, 0.0, -9.81]);
     assert_eq!(
         e,
-        Err(CfError::NonFinite {
+        Err(CfError::Input(PairFault::NonFinite {
             input: "orientation",
             index: 4
-        })
+        }))
     );
     let no_gravity = CfOptions {
         gravity_m_s2: [0.0; 3],

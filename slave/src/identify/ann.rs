@@ -68,51 +68,12 @@ pub enum AnnError {
         /// Hidden units asked for.
         hidden: usize,
     },
-    /// Orientations and forces differ in number.
-    #[error("{orientations} orientations but {forces} forces")]
-    LengthMismatch {
-        /// Orientations given.
-        orientations: usize,
-        /// Forces given.
-        forces: usize,
-    },
-    /// A value is NaN or infinite.
-    #[error("the {input} of sample {index} is not finite")]
-    NonFinite {
-        /// "orientation" or "force".
-        input: &'static str,
-        /// 0-based sample index.
-        index: usize,
-    },
-    /// An orientation is not a unit quaternion (wrong columns?).
-    #[error("the orientation of sample {index} has norm {norm}, not a unit quaternion")]
-    NotUnitQuaternion {
-        /// 0-based sample index.
-        index: usize,
-        /// Its norm.
-        norm: f64,
-    },
+    /// The inputs are inconsistent: counts, non-finite values, non-unit quaternions.
+    #[error(transparent)]
+    Input(#[from] PairFault),
     /// The solver could not run.
     #[error("Levenberg–Marquardt: {0}")]
     Solver(#[from] LmError),
-}
-
-impl From<PairFault> for AnnError {
-    fn from(f: PairFault) -> Self {
-        match f {
-            PairFault::LengthMismatch {
-                orientations,
-                forces,
-            } => AnnError::LengthMismatch {
-                orientations,
-                forces,
-            },
-            PairFault::NonFinite { input, index } => AnnError::NonFinite { input, index },
-            PairFault::NotUnitQuaternion { index, norm } => {
-                AnnError::NotUnitQuaternion { index, norm }
-            }
-        }
-    }
 }
 
 /// (θx, θy, θz) of `q` (rad, module docs' convention, not yet wrapped).

@@ -2,6 +2,7 @@ use super::*;
 use crate::identify::lm::StopReason;
 use crate::identify::metrics;
 use crate::identify::mlp::SplitMix64;
+use crate::identify::pairs::PairFault;
 use nalgebra::Quaternion;
 use nalgebra::Vector3;
 
@@ -126,26 +127,29 @@ fn refuses_bad_input() {
     assert_eq!(fit(&qs, &fs, 20, 0, 10), Err(too_few));
     assert!(matches!(
         fit(&qs[..99], &fs, 2, 0, 10),
-        Err(AnnError::LengthMismatch { .. })
+        Err(AnnError::Input(PairFault::LengthMismatch { .. }))
     ));
     let mut bad_f = fs.clone();
     bad_f[17][1] = f64::NAN;
-    let nf = AnnError::NonFinite {
+    let nf = AnnError::Input(PairFault::NonFinite {
         input: "force",
         index: 17,
-    };
+    });
     assert_eq!(fit(&qs, &bad_f, 2, 0, 10), Err(nf));
     let mut bad_q = qs.clone();
     bad_q[5][0] = f64::INFINITY;
-    let nf = AnnError::NonFinite {
+    let nf = AnnError::Input(PairFault::NonFinite {
         input: "orientation",
         index: 5,
-    };
+    });
     assert_eq!(fit(&bad_q, &fs, 2, 0, 10), Err(nf));
     bad_q[5] = [1.0, 1.0, 0.0, 0.0];
     assert!(matches!(
         fit(&bad_q, &fs, 2, 0, 10),
-        Err(AnnError::NotUnitQuaternion { index: 5, .. })
+        Err(AnnError::Input(PairFault::NotUnitQuaternion {
+            index: 5,
+            ..
+        }))
     ));
     let model = fit(&qs, &fs, 2, 0, 5).unwrap();
     assert!(model.predict(&bad_q).is_err());

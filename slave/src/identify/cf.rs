@@ -95,30 +95,9 @@ pub enum CfError {
         /// Samples needed.
         needed: usize,
     },
-    /// Orientations and forces differ in number.
-    #[error("{orientations} orientations but {forces} forces")]
-    LengthMismatch {
-        /// Orientations given.
-        orientations: usize,
-        /// Forces given.
-        forces: usize,
-    },
-    /// A value is NaN or infinite.
-    #[error("the {input} of sample {index} is not finite")]
-    NonFinite {
-        /// "orientation" or "force".
-        input: &'static str,
-        /// 0-based sample index.
-        index: usize,
-    },
-    /// An orientation is not a unit quaternion (wrong columns?).
-    #[error("the orientation of sample {index} has norm {norm}, not a unit quaternion")]
-    NotUnitQuaternion {
-        /// 0-based sample index.
-        index: usize,
-        /// Its norm.
-        norm: f64,
-    },
+    /// The inputs are inconsistent: counts, non-finite values, non-unit quaternions.
+    #[error(transparent)]
+    Input(#[from] PairFault),
     /// Gravity is zero or not finite.
     #[error("gravity {0:?} must be a finite, non-zero vector")]
     Gravity([f64; 3]),
@@ -133,24 +112,6 @@ pub enum CfError {
     /// The solver could not run.
     #[error("Levenberg–Marquardt: {0}")]
     Solver(#[from] LmError),
-}
-
-impl From<PairFault> for CfError {
-    fn from(f: PairFault) -> Self {
-        match f {
-            PairFault::LengthMismatch {
-                orientations,
-                forces,
-            } => CfError::LengthMismatch {
-                orientations,
-                forces,
-            },
-            PairFault::NonFinite { input, index } => CfError::NonFinite { input, index },
-            PairFault::NotUnitQuaternion { index, norm } => {
-                CfError::NotUnitQuaternion { index, norm }
-            }
-        }
-    }
 }
 
 /// Fewest samples: 2 give 6 equations for the 5 parameters.

@@ -6,10 +6,11 @@ use nalgebra::{Quaternion, UnitQuaternion};
 /// Largest accepted `| |q| − 1 |` of an orientation quaternion.
 pub const UNIT_TOLERANCE: f64 = 1e-6;
 
-/// What is wrong with the inputs; each method maps it into its own error.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What is wrong with the inputs; each method's error carries it.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum PairFault {
     /// Orientations and forces differ in number.
+    #[error("{orientations} orientations but {forces} forces")]
     LengthMismatch {
         /// Orientations given.
         orientations: usize,
@@ -17,13 +18,15 @@ pub enum PairFault {
         forces: usize,
     },
     /// A value is NaN or infinite.
+    #[error("the {input} of sample {index} is not finite")]
     NonFinite {
         /// "orientation" or "force".
         input: &'static str,
         /// 0-based sample index.
         index: usize,
     },
-    /// An orientation is not a unit quaternion.
+    /// An orientation is not a unit quaternion (wrong columns?).
+    #[error("the orientation of sample {index} has norm {norm}, not a unit quaternion")]
     NotUnitQuaternion {
         /// 0-based sample index.
         index: usize,
