@@ -15,19 +15,16 @@ use teleop_slave::identify::ann;
 use teleop_slave::identify::cf::{self, CfOptions};
 use teleop_slave::identify::metrics;
 use teleop_slave::offline::data::DataTable;
+use teleop_slave::offline::samples;
 use teleop_tests::scratch;
 
-/// Orientations `qw, qx, qy, qz` and forces `fx, fy, fz` of a free-motion CSV.
+/// Orientations `qw, qx, qy, qz` and forces `fx, fy, fz` of a free-motion CSV, read as
+/// `teleop-slave identify` reads them.
 fn load(path: &Path) -> (Vec<[f64; 4]>, Vec<[f64; 3]>) {
     let table = DataTable::load(path).unwrap();
-    let [qw, qx, qy, qz, fx, fy, fz] = table
-        .columns(["qw", "qx", "qy", "qz", "fx", "fy", "fz"])
-        .unwrap();
-    let q = (0..table.rows())
-        .map(|i| [qw[i], qx[i], qy[i], qz[i]])
-        .collect();
-    let f = (0..table.rows()).map(|i| [fx[i], fy[i], fz[i]]).collect();
-    (q, f)
+    let q = samples::orientations(&table, None).unwrap();
+    let f = samples::forces(&table).unwrap();
+    (samples::quaternion_arrays(&q), samples::arrays(&f))
 }
 
 /// Generates one part of the free-motion set; returns the CSV path and the truth JSON.

@@ -6,9 +6,10 @@ use std::path::Path;
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use teleop_sim::dataset::{self, Kind, Options, Part};
-use teleop_slave::identify::inertial::{self, InertialConfig, MotionSample, MotionState};
+use teleop_slave::identify::inertial::{self, InertialConfig, MotionSample};
 use teleop_slave::identify::ls::{self, LsConfig, StaticSample};
 use teleop_slave::offline::data::DataTable;
+use teleop_slave::offline::samples;
 use teleop_tests::scratch;
 
 /// Writes a data set and returns its table and the `truth` object of its JSON.
@@ -33,48 +34,12 @@ fn quat(w: f64, x: f64, y: f64, z: f64) -> UnitQuaternion<f64> {
 
 /// The rows of a `static-poses` CSV (the quaternion is already the sensor frame's).
 fn static_samples(t: &DataTable) -> Vec<StaticSample> {
-    let [qw, qx, qy, qz, s] = t.columns(["qw", "qx", "qy", "qz", "insertion_m"]).unwrap();
-    let [fx, fy, fz, tx, ty, tz] = t.columns(["fx", "fy", "fz", "tx", "ty", "tz"]).unwrap();
-    (0..t.rows())
-        .map(|i| StaticSample {
-            orientation: quat(qw[i], qx[i], qy[i], qz[i]),
-            insertion_m: s[i],
-            force: Vector3::new(fx[i], fy[i], fz[i]),
-            torque: Vector3::new(tx[i], ty[i], tz[i]),
-        })
-        .collect()
+    samples::static_samples(t, None).unwrap()
 }
 
 /// The rows of a `dynamic-motion` CSV; `q_fs` turns the flange orientation into the sensor's.
 fn motion_samples(t: &DataTable, q_fs: &UnitQuaternion<f64>) -> Vec<MotionSample> {
-    let [qw, qx, qy, qz] = t.columns(["qw", "qx", "qy", "qz"]).unwrap();
-    let col3 = |p: &str| {
-        t.columns([
-            &format!("{p}_x") as &str,
-            &format!("{p}_y"),
-            &format!("{p}_z"),
-        ])
-        .unwrap()
-    };
-    let (w, al, a) = (
-        col3("angular_velocity"),
-        col3("angular_acceleration"),
-        col3("linear_acceleration"),
-    );
-    let [fx, fy, fz, tx, ty, tz] = t.columns(["fx", "fy", "fz", "tx", "ty", "tz"]).unwrap();
-    let v = |c: &[&[f64]; 3], i: usize| Vector3::new(c[0][i], c[1][i], c[2][i]);
-    (0..t.rows())
-        .map(|i| MotionSample {
-            state: MotionState {
-                orientation: quat(qw[i], qx[i], qy[i], qz[i]) * q_fs,
-                angular_velocity: v(&w, i),
-                angular_acceleration: v(&al, i),
-                linear_acceleration: v(&a, i),
-            },
-            force: Vector3::new(fx[i], fy[i], fz[i]),
-            torque: Vector3::new(tx[i], ty[i], tz[i]),
-        })
-        .collect()
+    samples::motion_samples(t, Some(q_fs)).unwrap()
 }
 
 /// Seed 003 Table I statistics of Euclidean errors: (mean, standard deviation, max).

@@ -26,6 +26,7 @@ use std::time::{Duration, Instant};
 use teleop_sim::dataset::{self, Kind, Options, Part};
 use teleop_slave::identify::narx::{self, Cycle, NarxConfig, NarxMetrics, NarxModel, NarxWeights};
 use teleop_slave::offline::data::DataTable;
+use teleop_slave::offline::samples;
 use teleop_tests::scratch;
 
 /// The closed-loop RMSE asserted on unseen cycles (N): the largest measured over nine
@@ -35,22 +36,7 @@ const CLOSED_LOOP_BOUND_N: f64 = 0.05;
 /// The cycles of a needle-insertion CSV, and the tool-force norm per cycle (the naive
 /// baseline: the proximal sensor's reading taken as `F_r`).
 fn load(path: &Path) -> (Vec<Cycle>, Vec<Vec<f64>>) {
-    let table = DataTable::load(path).unwrap();
-    let [fx, fy, fz, th, dth, fr, cycle] = table
-        .columns([
-            "tool_force_x",
-            "tool_force_y",
-            "tool_force_z",
-            "needle_angle_rad",
-            "needle_rate_rad_s",
-            "interaction_force_n",
-            "cycle",
-        ])
-        .unwrap();
-    let u: Vec<[f64; 5]> = (0..table.rows())
-        .map(|i| [fx[i], fy[i], fz[i], th[i], dth[i]])
-        .collect();
-    let cycles = narx::split_cycles(&u, fr, cycle);
+    let cycles = samples::needle_cycles(&DataTable::load(path).unwrap()).unwrap();
     let norms = cycles
         .iter()
         .map(|c| {
