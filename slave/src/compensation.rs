@@ -162,7 +162,16 @@ impl Compensator {
     /// One period: `raw` read with the flange at `flange` (base frame), `dt` seconds after
     /// the previous call.
     pub fn step(&mut self, raw: &WrenchReading, flange: &Iso, dt: f64) -> Compensated {
-        let mut state = self.motion.step(flange, dt);
+        // Only the inertial and dnn models read the motion; the others skip its estimate.
+        let mut state = match &self.model {
+            Some(m) if m.needs_motion() => self.motion.step(flange, dt),
+            _ => MotionState {
+                orientation: flange.rotation,
+                angular_velocity: Vector3::zeros(),
+                angular_acceleration: Vector3::zeros(),
+                linear_acceleration: Vector3::zeros(),
+            },
+        };
         let r_bs = flange.rotation * self.sensor_in_flange;
         if self.frame == OrientationFrame::Sensor {
             state.orientation = r_bs;

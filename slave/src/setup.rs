@@ -36,6 +36,24 @@ fn resolve(config: &Path, p: &Path) -> PathBuf {
     }
 }
 
+/// The file `p` that `key` names, resolved against the configuration, and the error to
+/// give about it.
+fn named<'a>(
+    config: &'a Path,
+    key: &'static str,
+    p: &Path,
+) -> (PathBuf, impl Fn(String) -> SetupError + 'a) {
+    let file = resolve(config, p);
+    let named = file.clone();
+    let fail = move |reason| SetupError {
+        config: config.to_path_buf(),
+        key,
+        file: named.clone(),
+        reason,
+    };
+    (file, fail)
+}
+
 /// The sensor and tool of a data set's JSON (`truth.sensor`).
 fn hardware(path: &Path) -> Result<FtSensorConfig, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))?;
@@ -58,14 +76,8 @@ pub fn robot(
     let sensor = match sensor {
         SensorSection::Contact => None,
         SensorSection::Simulated { hardware: h, seed } => {
-            let file = resolve(config, h);
-            let fail = |reason: String| SetupError {
-                config: config.to_path_buf(),
-                key: "sensor.hardware",
-                file: file.clone(),
-                reason,
-            };
-            let mut cfg = hardware(&file).map_err(fail)?;
+            let (file, fail) = named(config, "sensor.hardware", h);
+            let mut cfg = hardware(&file).map_err(&fail)?;
             if let Some(s) = seed {
                 cfg.seed = *s;
             }
@@ -80,26 +92,15 @@ pub fn robot(
 pub fn compensator(config: &Path, c: &CompensationSection) -> Result<Compensator, SetupError> {
     let r_fs = match &c.calibration {
         Some(p) => {
-            let file = resolve(config, p);
-            calibrate_cmd::load_rotation(&file).map_err(|e| SetupError {
-                config: config.to_path_buf(),
-                key: "compensation.calibration",
-                file: file.clone(),
-                reason: e.to_string(),
-            })?
+            let (file, fail) = named(config, "compensation.calibration", p);
+            calibrate_cmd::load_rotation(&file).map_err(|e| fail(e.to_string()))?
         }
         None => UnitQuaternion::identity(),
     };
     let Some(p) = &c.model else {
         return Ok(Compensator::rotation_only(r_fs));
     };
-    let file = resolve(config, p);
-    let fail = |reason: String| SetupError {
-        config: config.to_path_buf(),
-        key: "compensation.model",
-        file: file.clone(),
-        reason,
-    };
+    let (file, fail) = named(config, "compensation.model", p);
     let model = ModelFile::load(&file).map_err(|e| fail(e.to_string()))?;
     Compensator::new(model, r_fs, c.motion_filter_s).map_err(|e| fail(e.to_string()))
 }

@@ -225,14 +225,12 @@ impl ModelFile {
         parse(path, &text)
     }
 
-    /// Writes the file as pretty JSON.
+    /// Writes the file as pretty JSON (and says so on standard output).
     pub fn save(&self, path: &Path) -> Result<(), ModelFileError> {
-        let io = |source| ModelFileError::Io {
+        teleop_shared::runner::write_json(path, self).map_err(|source| ModelFileError::Io {
             path: path.to_path_buf(),
             source,
-        };
-        let text = serde_json::to_string_pretty(self).map_err(|e| io(std::io::Error::other(e)))?;
-        std::fs::write(path, text + "\n").map_err(io)
+        })
     }
 }
 

@@ -8,11 +8,13 @@
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{Quaternion, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
 use super::calibration::{calibrate, Calibration, CalibrationError, ForcePair};
 use super::data::{DataError, DataTable};
+use super::samples::{self, SampleError};
+use teleop_shared::runner::write_json;
 
 /// Version of the calibration file format.
 pub const CALIBRATION_VERSION: u32 = 1;
@@ -31,16 +33,9 @@ pub enum CalibrateError {
         /// Why.
         source: CalibrationError,
     },
-    /// A row's orientation is not a unit quaternion.
-    #[error("{}:{line}: the orientation qw,qx,qy,qz has norm {norm:.4}, not 1", path.display())]
-    BadQuaternion {
-        /// File named.
-        path: PathBuf,
-        /// 1-based line.
-        line: usize,
-        /// Its norm.
-        norm: f64,
-    },
+    /// A row's orientation is refused (not a unit quaternion).
+    #[error(transparent)]
+    Samples(#[from] SampleError),
     /// A calibration file could not be parsed or is not one this build reads.
     #[error("{}: {reason}", path.display())]
     BadFile {
@@ -76,26 +71,21 @@ pub struct CalibrationFile {
 }
 
 fn pairs(t: &DataTable) -> Result<(Vec<ForcePair>, bool), CalibrateError> {
-    let [rx, ry, rz] = t.columns(["robot_fx", "robot_fy", "robot_fz"])?;
-    let [sx, sy, sz] = t.columns(["sensor_fx", "sensor_fy", "sensor_fz"])?;
-    let quat = t.columns(["qw", "qx", "qy", "qz"]).ok();
-    let mut out = Vec::with_capacity(t.rows());
-    for i in 0..t.rows() {
-        let mut f = Vector3::new(rx[i], ry[i], rz[i]);
-        if let Some([w, x, y, z]) = quat {
-            let q = Quaternion::new(w[i], x[i], y[i], z[i]);
-            if (q.norm() - 1.0).abs() > 1e-3 {
-                return Err(CalibrateError::BadQuaternion {
-                    path: t.path().to_path_buf(),
-                    line: t.line_of(i),
-                    norm: q.norm(),
-                });
-            }
-            f = UnitQuaternion::from_quaternion(q).inverse() * f;
-        }
-        out.push((f, Vector3::new(sx[i], sy[i], sz[i])));
-    }
-    Ok((out, quat.is_some()))
+    let robot = samples::vectors(t, ["robot_fx", "robot_fy", "robot_fz"])?;
+    let sensor = samples::vectors(t, ["sensor_fx", "sensor_fy", "sensor_fz"])?;
+    let flange = match t.column("qw") {
+        Ok(_) => Some(samples::orientations(t, None)?),
+        Err(_) => None,
+    };
+    let pairs = (0..t.rows())
+        .map(|i| {
+            let f = flange
+                .as_ref()
+                .map_or(robot[i], |q| q[i].inverse() * robot[i]);
+            (f, sensor[i])
+        })
+        .collect();
+    Ok((pairs, flange.is_some()))
 }
 
 /// The fields of a calibration file that its users read.
@@ -154,15 +144,10 @@ pub fn run(data: &Path, out: &Path) -> Result<CalibrationFile, CalibrateError> {
         calibration,
     };
     print!("{}", report(&file));
-    let text = serde_json::to_string_pretty(&file).map_err(|e| CalibrateError::Write {
-        path: out.to_path_buf(),
-        source: std::io::Error::other(e),
-    })?;
-    std::fs::write(out, text + "\n").map_err(|source| CalibrateError::Write {
+    write_json(out, &file).map_err(|source| CalibrateError::Write {
         path: out.to_path_buf(),
         source,
     })?;
-    println!("wrote {}", out.display());
     Ok(file)
 }
 

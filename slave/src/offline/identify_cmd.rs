@@ -14,7 +14,7 @@ use super::methods::{self, Method, MethodError, Settings, EVERY_METHOD};
 use super::scores;
 use super::sweep;
 use super::table::{self, MethodResult};
-use crate::tool_model::{ModelFile, ModelFileError, OrientationFrame};
+use crate::tool_model::{ModelFile, ModelFileError, OrientationFrame, ToolModel};
 
 /// What the `qw..qz` columns of the data are.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -228,7 +228,7 @@ pub fn model_path(out: &Path, method: Method, all: bool) -> PathBuf {
 pub fn with_progress<T>(
     message: String,
     work: impl FnOnce(&mut dyn FnMut(usize, usize, f64)) -> T,
-) -> (T, Duration) {
+) -> T {
     let bar = ProgressBar::new_spinner();
     let with_bar = "{spinner} {prefix} {bar:30} {pos}/{len} {msg} [{elapsed}]";
     if let Ok(style) = ProgressStyle::with_template("{spinner} {prefix} [{elapsed}]") {
@@ -236,7 +236,6 @@ pub fn with_progress<T>(
     }
     bar.set_prefix(message);
     bar.enable_steady_tick(Duration::from_millis(120));
-    let started = Instant::now();
     let mut styled = false;
     let out = work(&mut |step, total, loss| {
         if !styled {
@@ -249,18 +248,18 @@ pub fn with_progress<T>(
         bar.set_position(step as u64);
         bar.set_message(format!("validation loss {loss:.4e}"));
     });
-    let took = started.elapsed();
     bar.finish_and_clear();
-    (out, took)
+    out
 }
 
-fn run_method(
+/// Trains `m` on the training table, reporting each step to `progress`, and scores it on
+/// both tables.
+pub fn train_and_score(
     m: Method,
-    data: (&DataTable, Option<&DataTable>),
+    (train, test): (&DataTable, Option<&DataTable>),
     s: &Settings,
-    out: &Path,
-) -> Result<MethodResult, IdentifyError> {
-    let (train, test) = data;
+    progress: &mut dyn FnMut(usize, usize, f64),
+) -> Result<(ToolModel, MethodResult), IdentifyError> {
     let hint = match (m, s.frame, s.sensor_in_flange) {
         (Method::Ls | Method::Inertial | Method::Dnn, OrientationFrame::Flange, None) => {
             FLANGE_HINT
@@ -276,26 +275,41 @@ fn run_method(
             reason: Box::new(reason),
         }
     };
-    let msg = format!("training {} on {} rows", m.name(), train.rows());
-    let (model, took) = with_progress(msg, |p| methods::train_with_progress(m, train, s, p));
+    let started = Instant::now();
+    let model = methods::train_with_progress(m, train, s, progress);
+    let took = started.elapsed();
     let model = model.map_err(failed(train.path()))?;
-    let (frame, rotate) = s.input_frame(m);
+    let rotate = s.input_frame(m).1;
     let rotate = rotate.as_ref();
     let train_scores = scores::score(&model, train, rotate).map_err(failed(train.path()))?;
     let test_scores = match test {
         Some(t) => Some(scores::score(&model, t, rotate).map_err(failed(t.path()))?),
         None => None,
     };
-    let mut file = ModelFile::new(model, train.path(), train.rows());
-    file.orientation = frame;
-    file.sensor_in_flange = rotate.map(quat_array);
-    file.save(out)?;
-    Ok(MethodResult {
+    let result = MethodResult {
         method: m.name().into(),
         train_time_s: took.as_secs_f64(),
         train: train_scores,
         test: test_scores,
-    })
+    };
+    Ok((model, result))
+}
+
+/// Trains and scores `m` with a progress bar and writes its model file to `out`.
+fn run_method(
+    m: Method,
+    data: (&DataTable, Option<&DataTable>),
+    s: &Settings,
+    out: &Path,
+) -> Result<MethodResult, IdentifyError> {
+    let msg = format!("training {} on {} rows", m.name(), data.0.rows());
+    let (model, result) = with_progress(msg, |p| train_and_score(m, data, s, p))?;
+    let (frame, rotate) = s.input_frame(m);
+    let mut file = ModelFile::new(model, data.0.path(), data.0.rows());
+    file.orientation = frame;
+    file.sensor_in_flange = rotate.as_ref().map(quat_array);
+    file.save(out)?;
+    Ok(result)
 }
 
 fn quat_array(q: &UnitQuaternion<f64>) -> [f64; 4] {
@@ -347,10 +361,7 @@ pub fn run(a: &IdentifyArgs) -> Result<Vec<MethodResult>, IdentifyError> {
     for m in plan {
         let path = model_path(out, m, all);
         match run_method(m, (&train, test.as_ref()), &s, &path) {
-            Ok(r) => {
-                results.push(r);
-                println!("wrote {}", path.display());
-            }
+            Ok(r) => results.push(r),
             // `all` runs what it can and says what it could not.
             Err(IdentifyError::Method {
                 method,
@@ -376,13 +387,12 @@ pub fn run(a: &IdentifyArgs) -> Result<Vec<MethodResult>, IdentifyError> {
     Ok(results)
 }
 
-/// Writes any serialisable value as pretty JSON.
+/// Writes any serialisable value as pretty JSON (and says so).
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), IdentifyError> {
-    let io = |source| ModelFileError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let text = serde_json::to_string_pretty(value).map_err(|e| io(std::io::Error::other(e)))?;
-    std::fs::write(path, text + "\n").map_err(io)?;
-    Ok(())
+    teleop_shared::runner::write_json(path, value).map_err(|source| {
+        IdentifyError::Write(ModelFileError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    })
 }

@@ -63,8 +63,8 @@ pub fn orientations(
         .collect()
 }
 
-/// Three columns `p_x, p_y, p_z` (or the names given) as vectors.
-fn vectors(t: &DataTable, names: [&str; 3]) -> Result<Vec<Vector3<f64>>, SampleError> {
+/// Three columns, named in order x, y, z, as vectors.
+pub fn vectors(t: &DataTable, names: [&str; 3]) -> Result<Vec<Vector3<f64>>, SampleError> {
     let [a, b, c] = t.columns(names)?;
     Ok((0..t.rows())
         .map(|i| Vector3::new(a[i], b[i], c[i]))

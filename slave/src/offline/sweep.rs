@@ -7,9 +7,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use super::data::DataTable;
-use super::identify_cmd::{write_json, IdentifyArgs, IdentifyError};
-use super::methods::{self, Method, Settings};
-use super::scores::{self, Scores};
+use super::identify_cmd::{train_and_score, write_json, IdentifyArgs, IdentifyError};
+use super::methods::{Method, Settings};
+use super::scores::Scores;
 use crate::tool_model::{ModelFile, ToolModel};
 
 /// Table 1's hidden sizes.
@@ -61,33 +61,18 @@ fn one(
         hidden: Some(hidden),
         ..s.clone()
     };
-    let failed = |path: &std::path::Path| {
-        let path = path.to_path_buf();
-        move |reason| IdentifyError::Method {
-            method: "ann",
-            hint: "",
-            path,
-            reason: Box::new(reason),
-        }
-    };
-    let started = std::time::Instant::now();
-    let model = methods::train(Method::Ann, train, &settings).map_err(failed(train.path()))?;
-    let took = started.elapsed().as_secs_f64();
+    let data = (train, test);
+    let (model, r) = train_and_score(Method::Ann, data, &settings, &mut |_, _, _| {})?;
     let iterations = match &model {
         ToolModel::Ann(m) => m.report.iterations,
         _ => 0,
     };
-    let tr = scores::score(&model, train, None).map_err(failed(train.path()))?;
-    let te = match test {
-        Some(t) => Some(scores::score(&model, t, None).map_err(failed(t.path()))?),
-        None => None,
-    };
     let row = SweepRow {
         hidden,
-        train_mean_rmse: mean_rmse(&tr.scores),
-        test_mean_rmse: te.map(|t| mean_rmse(&t.scores)),
+        train_mean_rmse: mean_rmse(&r.train.scores),
+        test_mean_rmse: r.test.map(|t| mean_rmse(&t.scores)),
         iterations,
-        train_time_s: took,
+        train_time_s: r.train_time_s,
     };
     Ok((row, model))
 }
@@ -168,11 +153,8 @@ pub fn run(
             ToolModel::Ann(m) => m.net.shape().hidden,
             _ => 0,
         };
+        println!("keeping the network of {hidden} hidden units");
         ModelFile::new(model, train.path(), train.rows()).save(out)?;
-        println!(
-            "wrote {} (the network of {hidden} hidden units)",
-            out.display()
-        );
     }
     if let Some(p) = &a.report_json {
         write_json(p, &rows)?;
