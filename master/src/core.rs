@@ -3,15 +3,20 @@
 //! Rendered force (seed 002 eqs. 9–10, force-scaling part): `f_m = g · sat(α_F · f_e)`,
 //! where `f_e` is the environment force the slave measured, `α_F` the force scale,
 //! `sat` clamps the norm to the saturation force, and `g ∈ [0, 1]` is a fade gain. `g`
-//! ramps towards 1 while feedback is fresh and the clutch is engaged, and towards 0 (over
-//! `fade_s`) when the feedback watchdog trips, the slave is lost or the clutch is released,
-//! so the operator never feels a step. Impedance compensation and virtual fixtures join
-//! this core in later steps.
+//! ramps towards 1 while feedback is fresh and the operator is engaged, and towards 0 (over
+//! `fade_s`) when the feedback watchdog trips, the slave is lost, the operator disengages
+//! (the clutch), the slave reports a device fault or this site's handle cannot be read, so
+//! the operator never feels a step. Impedance compensation and virtual fixtures join this
+//! core in later steps.
+//!
+//! Frames: `f_e` arrives in the slave robot's base frame; it is expressed in the haptic
+//! device's base frame once, here, by the configured `device_from_robot` rotation, before
+//! it is scaled and rendered.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use teleop_shared::hw::HandleState;
 use teleop_shared::math::clamp_norm;
-use teleop_shared::msg::{CommandFlags, Feedback, Twist};
+use teleop_shared::msg::{CommandFlags, Feedback, FeedbackFlags, Twist};
 use teleop_shared::safety::{Freshness, Trip, Watchdog};
 
 /// Parameters of the core.
@@ -25,13 +30,16 @@ pub struct MasterCoreConfig {
     pub fade_s: f64,
     /// Feedback watchdog timeout (ns).
     pub feedback_timeout_ns: u64,
+    /// Orientation of the slave robot's base frame in the device's base frame: turns the
+    /// feedback's base-frame force into the frame the device renders in.
+    pub device_from_robot: UnitQuaternion<f64>,
 }
 
 /// Input of one step.
 #[derive(Debug, Clone, Copy)]
 pub struct MasterInput<'a> {
-    /// The handle, read this tick.
-    pub handle: &'a HandleState,
+    /// The handle, read this tick; `None` when the device could not be read.
+    pub handle: Option<&'a HandleState>,
     /// Feedback accepted this tick (newest), with its arrival time.
     pub feedback: Option<(&'a Feedback, u64)>,
     /// The slave's liveliness token has gone.
@@ -43,7 +51,7 @@ pub struct MasterInput<'a> {
 /// Output of one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MasterOutput {
-    /// Force to render on the handle (N).
+    /// Force to render on the handle (N, device base frame).
     pub force: Vector3<f64>,
     /// Flags for the outgoing command.
     pub flags: CommandFlags,
@@ -55,6 +63,8 @@ pub struct MasterOutput {
     pub saturated: bool,
     /// The fade gain `g`.
     pub gain: f64,
+    /// The newest feedback reported a device fault at the slave.
+    pub slave_fault: bool,
 }
 
 /// The master's control core.
@@ -63,6 +73,7 @@ pub struct MasterCore {
     cfg: MasterCoreConfig,
     watchdog: Watchdog,
     env_force: Vector3<f64>,
+    slave_fault: bool,
     gain: f64,
     was_lost: bool,
 }
@@ -74,6 +85,7 @@ impl MasterCore {
             watchdog: Watchdog::new(cfg.feedback_timeout_ns),
             cfg,
             env_force: Vector3::zeros(),
+            slave_fault: false,
             gain: 0.0,
             was_lost: false,
         }
@@ -84,33 +96,51 @@ impl MasterCore {
         let now = input.now_ns;
         if let Some((fb, at)) = input.feedback {
             self.watchdog.feed(at);
-            self.env_force = Vector3::from(fb.wrench.force);
+            self.take_feedback(fb);
         }
         if input.peer_lost && !self.was_lost {
             self.watchdog.force_stale(now);
         }
         self.was_lost = input.peer_lost;
         let freshness = self.watchdog.check(now);
-        let h = input.handle;
-        let engaged = h.clutch && h.operator_present;
-        let active = freshness.is_fresh() && engaged;
+        // A handle that cannot be read is neither engaged nor held.
+        let (engaged, present) = input
+            .handle
+            .map_or((false, false), |h| (h.engaged, h.operator_present));
+        let active = freshness.is_fresh() && engaged && present && !self.slave_fault;
         self.gain = ramp(self.gain, active, dt, self.cfg.fade_s);
         let (f, saturated) =
             clamp_norm(self.env_force * self.cfg.force_scale, self.cfg.max_force_n);
+        let mut flags = CommandFlags::new(
+            engaged,
+            present,
+            matches!(freshness, Freshness::Stale { .. }),
+        );
+        if input.handle.is_none() {
+            flags.0 |= CommandFlags::DEVICE_FAULT;
+        }
+        let twist = input.handle.map_or_else(Twist::default, |h| Twist {
+            linear: h.linear_velocity.into(),
+            angular: h.angular_velocity.into(),
+        });
         MasterOutput {
             force: f * self.gain,
-            flags: CommandFlags::new(
-                h.clutch,
-                h.operator_present,
-                matches!(freshness, Freshness::Stale { .. }),
-            ),
-            twist: Twist {
-                linear: h.linear_velocity.into(),
-                angular: h.angular_velocity.into(),
-            },
+            flags,
+            twist,
             freshness,
             saturated: saturated && self.gain > 0.0,
             gain: self.gain,
+            slave_fault: self.slave_fault,
+        }
+    }
+
+    /// Takes the environment force of an accepted feedback, expressed in the device
+    /// frame; a feedback that reports a slave device fault carries no measurement, so the
+    /// force is kept and the gain fades.
+    fn take_feedback(&mut self, fb: &Feedback) {
+        self.slave_fault = fb.flags.has(FeedbackFlags::DEVICE_FAULT);
+        if !self.slave_fault {
+            self.env_force = self.cfg.device_from_robot * Vector3::from(fb.wrench.force);
         }
     }
 
@@ -123,141 +153,24 @@ impl MasterCore {
 /// Moves `g` towards 1 (when `up`) or 0 by `dt / fade_s`.
 fn ramp(g: f64, up: bool, dt: f64, fade_s: f64) -> f64 {
     let step = if fade_s > 0.0 { dt / fade_s } else { 1.0 };
+    // Snap the last rounding residue, so that the fade ends after exactly fade_s / dt ticks.
+    const EPS: f64 = 1e-9;
     if up {
-        (g + step).min(1.0)
+        let g = g + step;
+        if g >= 1.0 - EPS {
+            1.0
+        } else {
+            g
+        }
     } else {
-        (g - step).max(0.0)
+        let g = g - step;
+        if g <= EPS {
+            0.0
+        } else {
+            g
+        }
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use teleop_shared::math::Iso;
-    use teleop_shared::msg::{FeedbackFlags, Header, Pose, Wrench};
-
-    const MS: u64 = 1_000_000;
-
-    fn cfg() -> MasterCoreConfig {
-        MasterCoreConfig {
-            force_scale: 0.5,
-            max_force_n: 3.0,
-            fade_s: 0.010,
-            feedback_timeout_ns: 30 * MS,
-        }
-    }
-
-    fn handle(clutch: bool) -> HandleState {
-        HandleState {
-            pose: Iso::identity(),
-            linear_velocity: Vector3::new(0.1, 0.0, 0.0),
-            angular_velocity: Vector3::zeros(),
-            clutch,
-            operator_present: true,
-            gripper: 0.0,
-        }
-    }
-
-    fn fb(fz: f64) -> Feedback {
-        Feedback {
-            header: Header::default(),
-            echo: None,
-            wrench: Wrench {
-                force: [0.0, 0.0, fz],
-                torque: [0.0; 3],
-            },
-            pose: Pose::default(),
-            flags: FeedbackFlags::default(),
-        }
-    }
-
-    /// Runs `ms` steps of 1 ms with feedback every tick while `feed` says so.
-    fn run(
-        core: &mut MasterCore,
-        t0: u64,
-        ms: u64,
-        fz: f64,
-        feed: bool,
-        clutch: bool,
-    ) -> MasterOutput {
-        let h = handle(clutch);
-        let f = fb(fz);
-        let mut out = None;
-        for k in 0..ms {
-            let now = (t0 + k) * MS;
-            let input = MasterInput {
-                handle: &h,
-                feedback: feed.then_some((&f, now)),
-                peer_lost: false,
-                now_ns: now,
-            };
-            out = Some(core.step(&input, 1e-3));
-        }
-        out.unwrap()
-    }
-
-    #[test]
-    fn scales_then_fades_in_without_a_step() {
-        let mut c = MasterCore::new(cfg());
-        let first = run(&mut c, 0, 1, 4.0, true, true);
-        assert!(
-            first.force.z > 0.0 && first.force.z < 0.5,
-            "no step: {}",
-            first.force.z
-        );
-        let settled = run(&mut c, 1, 20, 4.0, true, true);
-        assert!((settled.force.z - 2.0).abs() < 1e-12, "α_F · 4 N = 2 N");
-        assert_eq!(settled.twist.linear, [0.1, 0.0, 0.0]);
-        assert!(settled.flags.follow());
-    }
-
-    #[test]
-    fn saturates_large_forces() {
-        let mut c = MasterCore::new(cfg());
-        let out = run(&mut c, 0, 30, 40.0, true, true);
-        assert!((out.force.norm() - 3.0).abs() < 1e-12);
-        assert!(out.saturated);
-    }
-
-    #[test]
-    fn stale_feedback_fades_the_force_to_zero() {
-        let mut c = MasterCore::new(cfg());
-        run(&mut c, 0, 30, 4.0, true, true);
-        // Feedback stops at t = 30 ms; the watchdog trips after 30 ms more.
-        let before = run(&mut c, 30, 30, 4.0, false, true);
-        assert!((before.force.z - 2.0).abs() < 1e-12, "still fresh at 59 ms");
-        let tripped = run(&mut c, 60, 2, 4.0, false, true);
-        assert!(matches!(tripped.freshness, Freshness::Stale { .. }));
-        assert!(tripped.flags.has(CommandFlags::FEEDBACK_STALE));
-        let faded = run(&mut c, 62, 12, 4.0, false, true);
-        assert_eq!(faded.force, Vector3::zeros(), "faded out within fade time");
-        assert_eq!(c.trips().0, 1);
-        // Feedback resumes: the force fades back in.
-        let back = run(&mut c, 74, 20, 4.0, true, true);
-        assert!((back.force.z - 2.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn lost_peer_fades_at_once_without_waiting_for_the_timeout() {
-        let mut c = MasterCore::new(cfg());
-        run(&mut c, 0, 30, 4.0, true, true);
-        let h = handle(true);
-        let input = MasterInput {
-            handle: &h,
-            feedback: None,
-            peer_lost: true,
-            now_ns: 31 * MS,
-        };
-        let out = c.step(&input, 1e-3);
-        assert!(matches!(out.freshness, Freshness::Stale { .. }));
-        assert!(out.gain < 1.0);
-    }
-
-    #[test]
-    fn released_clutch_renders_no_force() {
-        let mut c = MasterCore::new(cfg());
-        let out = run(&mut c, 0, 30, 4.0, true, false);
-        assert_eq!(out.force, Vector3::zeros());
-        assert!(!out.flags.follow());
-    }
-}
+mod tests;

@@ -1,13 +1,14 @@
 //! `teleop-master`: the master-site process.
 
-use anyhow::anyhow;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use teleop_master::config::MasterConfig;
+use teleop_master::hardware;
 use teleop_master::site::MasterSite;
 use teleop_shared::cli::RunArgs;
 use teleop_shared::msg::Site;
 use teleop_shared::runner::{run_process, start_site};
+use teleop_shared::time::Clock;
 
 #[derive(Parser)]
 #[command(
@@ -36,13 +37,17 @@ enum Cmd {
 fn main() -> Result<()> {
     let Cmd::Run(args) = Cli::parse().command;
     let (mut cfg, _) = MasterConfig::load(&args.config)?;
+    let config = args.config.display().to_string();
+    // The device first: a refused device kind must not open a session.
+    let built = hardware::build(&cfg.device).with_context(|| config.clone())?;
     let started = start_site(Site::Master, &args, &mut cfg.zenoh, &cfg.keys, &cfg.site)?;
-    let device = cfg
-        .device
-        .build()
-        .map_err(|(k, m)| anyhow!("device.{k}: {m}"))?;
+    let mut device = built.device;
+    device
+        .enable(started.clock.now_ns())
+        .with_context(|| format!("{config}: enabling the haptic device"))?;
     let (s, h) = (&cfg.site, &cfg.haptics);
-    let site = MasterSite::new(device, started.link, s.rate_hz, s.status_hz, h, &cfg.safety);
+    let site = MasterSite::new(device, started.link, s.rate_hz, s.status_hz, h, &cfg.safety)
+        .with_simulated(built.simulated);
     run_process(
         site,
         started.clock,

@@ -1,8 +1,13 @@
 //! The master site: device, link and core glued into one tick.
+//!
+//! A handle that cannot be read (a driver error, or a reading with a non-finite number)
+//! is never replaced by an invented one: the core disengages and fades, the command goes
+//! out not engaged with the last pose read and the device-fault flag, and the status
+//! raises `device-fault`. Feedback from a simulated slave is not applied when
+//! `safety.allow_simulated_peer` is false.
 
-use nalgebra::Vector3;
-use teleop_shared::hw::{ForceActuator, HandleSensor, HandleState};
-use teleop_shared::math::Iso;
+use teleop_shared::hw::{ForceActuator, HandleSensor, HandleState, Lifecycle};
+use teleop_shared::math::WirePose;
 use teleop_shared::msg::{Command, FaultFlags, Feedback, Site};
 use teleop_shared::report::SiteSummary;
 use teleop_shared::runner::{Finish, Tickable};
@@ -18,8 +23,8 @@ use teleop_shared::config::SafetySection;
 /// What the master did in its latest tick, for traces and plots.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MasterTrace {
-    /// Handle state read.
-    pub handle: HandleState,
+    /// Handle state read; `None` when the device could not be read.
+    pub handle: Option<HandleState>,
     /// Core output.
     pub output: MasterOutput,
 }
@@ -31,10 +36,12 @@ pub struct MasterSite<D, L: SiteLink> {
     io: SiteIo<L>,
     dt: f64,
     device_errors: u64,
+    last_handle: Option<HandleState>,
+    allow_simulated_peer: bool,
     last: Option<MasterTrace>,
 }
 
-impl<D: HandleSensor + ForceActuator, L: SiteLink> MasterSite<D, L> {
+impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> {
     /// A master site running at `rate_hz` and publishing status at `status_hz`.
     pub fn new(
         device: D,
@@ -50,6 +57,7 @@ impl<D: HandleSensor + ForceActuator, L: SiteLink> MasterSite<D, L> {
             max_force_n: haptics.max_force_n.min(device.max_force_n()),
             fade_s: haptics.fade_ms * 1e-3,
             feedback_timeout_ns: safety.timeout_ns(),
+            device_from_robot: haptics.device_from_robot(),
         });
         let max_age = safety.max_age_ns();
         Self {
@@ -64,28 +72,32 @@ impl<D: HandleSensor + ForceActuator, L: SiteLink> MasterSite<D, L> {
             ),
             dt: 1.0 / rate_hz,
             device_errors: 0,
+            last_handle: None,
+            allow_simulated_peer: safety.allow_simulated_peer,
             last: None,
         }
     }
 
-    fn read_handle(&mut self, now_ns: u64) -> HandleState {
-        match self.device.read_handle(now_ns) {
-            Ok(h) => h,
-            Err(_) => {
-                self.device_errors += 1;
-                // A device that cannot be read disengages: the slave holds.
-                let mut h = self.last.map(|t| t.handle).unwrap_or(HandleState {
-                    pose: Iso::identity(),
-                    linear_velocity: Vector3::zeros(),
-                    angular_velocity: Vector3::zeros(),
-                    clutch: false,
-                    operator_present: false,
-                    gripper: 0.0,
-                });
-                h.clutch = false;
-                h
-            }
+    /// Announces in the status whether this site's device is simulated.
+    pub fn with_simulated(mut self, simulated: bool) -> Self {
+        self.io = self.io.with_simulated(simulated);
+        self
+    }
+
+    /// The handle, or `None` (counted) when the driver failed or returned a non-finite
+    /// number.
+    fn read_handle(&mut self, now_ns: u64) -> Option<HandleState> {
+        let h = self.device.read_handle(now_ns).ok().filter(handle_is_finite);
+        if h.is_none() {
+            self.device_errors += 1;
         }
+        h
+    }
+
+    /// Whether the peer's samples are refused: it announces simulated hardware (or has not
+    /// said yet) and this site does not allow a simulated peer.
+    fn peer_refused(&self) -> bool {
+        !self.allow_simulated_peer && self.io.peer_status().is_none_or(|s| s.simulated)
     }
 
     /// One control period at `now_ns` (for the deadline `deadline_ns`).
@@ -95,8 +107,9 @@ impl<D: HandleSensor + ForceActuator, L: SiteLink> MasterSite<D, L> {
         self.io.drain_status();
         let presence = self.io.presence();
         let handle = self.read_handle(now_ns);
+        let fb = fb.filter(|_| !self.peer_refused());
         let input = MasterInput {
-            handle: &handle,
+            handle: handle.as_ref(),
             feedback: fb.as_ref().map(|r| (&r.msg, r.received_ns)),
             peer_lost: presence == Presence::Lost,
             now_ns,
@@ -105,14 +118,19 @@ impl<D: HandleSensor + ForceActuator, L: SiteLink> MasterSite<D, L> {
         if self.device.apply_force(out.force, now_ns).is_err() {
             self.device_errors += 1;
         }
-        if presence != Presence::Unknown {
+        if handle.is_some() {
+            self.last_handle = handle;
+        }
+        // Until a handle was read once there is no pose to send; afterwards a failed read
+        // sends the last pose, not engaged (the slave holds).
+        if let (true, Some(h)) = (presence != Presence::Unknown, self.last_handle) {
             self.io.send_control(now_ns, |header, echo| Command {
                 header,
                 echo,
-                pose: handle.pose.to_wire(),
+                pose: h.pose.to_wire(),
                 twist: out.twist,
                 flags: out.flags,
-                gripper: handle.gripper,
+                gripper: h.gripper,
             });
         }
         self.last = Some(MasterTrace {
@@ -131,11 +149,13 @@ impl<D: HandleSensor + ForceActuator, L: SiteLink> MasterSite<D, L> {
             faults.set(FaultFlags::INPUT_STALE, stale);
             faults.set(FaultFlags::HOLDING, stale || presence == Presence::Lost);
             faults.set(FaultFlags::FORCE_SATURATED, t.output.saturated);
+            faults.set(FaultFlags::DEVICE_FAULT, t.handle.is_none());
             faults.set(
                 FaultFlags::WAITING_FOR_PEER,
                 t.output.freshness == Freshness::NeverSeen,
             );
         }
+        faults.set(FaultFlags::SIMULATED_PEER_REFUSED, self.peer_refused());
         let force_n = self.last.map_or(0.0, |t| t.output.force.norm());
         SafetySnapshot::new(faults, presence, self.core.trips(), force_n)
     }
@@ -156,29 +176,40 @@ impl<D: HandleSensor + ForceActuator, L: SiteLink> MasterSite<D, L> {
         self.io.summary(now_ns, &snap, self.device_errors)
     }
 
-    /// Closes the link and returns the end-of-run summary at `now_ns`.
+    /// Stops the device (no force on the hand), closes the link and returns the
+    /// end-of-run summary at `now_ns`.
     pub fn finish(&mut self, now_ns: u64) -> SiteSummary {
+        self.device.estop(now_ns);
         let snap = self.snapshot();
         self.io.finish(now_ns, &snap, self.device_errors)
     }
 }
 
+fn handle_is_finite(h: &HandleState) -> bool {
+    h.pose.is_finite()
+        && h.linear_velocity.iter().all(|v| v.is_finite())
+        && h.angular_velocity.iter().all(|v| v.is_finite())
+        && h.gripper.is_finite()
+}
+
 impl<D, L> Tickable for MasterSite<D, L>
 where
-    D: HandleSensor + ForceActuator + Send + 'static,
+    D: HandleSensor + ForceActuator + Lifecycle + Send + 'static,
     L: SiteLink + 'static,
 {
+    type Report = teleop_shared::report::SiteReport;
+
     fn tick(&mut self, now_ns: u64, deadline_ns: u64) {
         self.step(now_ns, deadline_ns);
     }
 
-    fn report_line(&mut self, now_ns: u64) -> String {
+    fn report(&self, now_ns: u64) -> teleop_shared::report::SiteReport {
         let snap = self.snapshot();
-        self.io.report_line(now_ns, &snap)
+        self.io.report(now_ns, &snap)
     }
 }
 
-impl<D: HandleSensor + ForceActuator, L: SiteLink> Finish for MasterSite<D, L> {
+impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> Finish for MasterSite<D, L> {
     fn finish(&mut self, now_ns: u64) -> SiteSummary {
         MasterSite::finish(self, now_ns)
     }

@@ -13,6 +13,14 @@ pub enum CodecError {
         /// Minimum length of a valid envelope.
         min: usize,
     },
+    /// More bytes than the envelope of the largest message.
+    #[error("payload of {len} bytes is longer than the {max}-byte largest envelope")]
+    TooLong {
+        /// Length received.
+        len: usize,
+        /// Maximum length of a valid envelope.
+        max: usize,
+    },
     /// The first bytes are not the protocol magic.
     #[error("payload does not start with the teleop magic bytes (found {found:02x?})")]
     BadMagic {
@@ -34,6 +42,16 @@ pub enum CodecError {
         found: u8,
         /// Name of the expected message.
         expected: &'static str,
+    },
+    /// The CRC-32C over the envelope header and body does not match the one carried.
+    #[error("CRC-32C mismatch in a kind-{kind} payload: carried {found:#010x}, computed {computed:#010x}")]
+    CrcMismatch {
+        /// Kind byte of the payload.
+        kind: u8,
+        /// Checksum carried by the payload.
+        found: u32,
+        /// Checksum of the header and body received.
+        computed: u32,
     },
     /// The body does not decode.
     #[error("malformed {message} body: {reason}")]
@@ -58,6 +76,16 @@ pub enum CodecError {
         message: &'static str,
         /// Field holding the bad number.
         field: &'static str,
+    },
+    /// A quaternion that is not of unit norm (within [`crate::msg::codec::UNIT_TOLERANCE`]).
+    #[error("{message}.{field} is not a unit quaternion (norm {norm})")]
+    NonUnitQuaternion {
+        /// Message decoded or encoded.
+        message: &'static str,
+        /// Field holding the quaternion.
+        field: &'static str,
+        /// Its Euclidean norm.
+        norm: f64,
     },
     /// A message that could not be encoded (only non-finite fields can cause this).
     #[error("cannot encode {message}: {reason}")]

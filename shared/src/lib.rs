@@ -17,8 +17,8 @@
 //! - [`stats`]: pure accounting of what the link did (sequence gaps, reordering, round
 //!   trip, one-way delay with an estimated clock offset) and of how the loop kept time.
 //! - [`safety`]: the staleness watchdog both sites wrap their inputs in.
-//! - [`hw`]: the hardware seam, the small traits a real driver and a simulated plant both
-//!   implement.
+//! - [`hw`]: the hardware seam, re-exported from the `teleop-hw` crate (no Zenoh there,
+//!   so a driver crate builds without this one).
 //! - [`site_io`]: the I/O half of a site (drain, stamp, publish, count), and [`report`],
 //!   the report lines and JSON summaries both sites print.
 //! - [`runner`]: the fixed-rate real-time loop thread that drives a site.
@@ -26,7 +26,6 @@
 pub mod cli;
 pub mod config;
 pub mod error;
-pub mod hw;
 pub mod math;
 pub mod msg;
 pub mod report;
@@ -38,3 +37,5 @@ pub mod time;
 pub mod transport;
 
 pub use error::{CodecError, ConfigError, TransportError};
+/// The hardware seam (the `teleop-hw` crate), re-exported for the sites.
+pub use teleop_hw as hw;

@@ -1,8 +1,124 @@
 //! Report lines and end-of-run summaries, the same for both sites and the session.
+//!
+//! A site's loop thread builds a [`SiteReport`], plain `Copy` data with no allocation, and
+//! hands it over; a [`ReportPrinter`] on another thread formats it into text. Building a
+//! report is read-only: it changes nothing a published status carries.
 
 use serde::Serialize;
 
 use crate::msg::SiteStatus;
+use crate::transport::Presence;
+
+/// Bytes of a link error message a [`SiteReport`] carries (longer ones are cut).
+pub const ERROR_TEXT_BYTES: usize = 160;
+
+/// A short text held inline (no allocation), cut at a character boundary.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct ErrorText {
+    bytes: [u8; ERROR_TEXT_BYTES],
+    len: usize,
+    cut: bool,
+}
+
+impl ErrorText {
+    /// The first [`ERROR_TEXT_BYTES`] bytes of `text`, cut at a character boundary.
+    pub fn new(text: &str) -> Self {
+        let mut len = text.len().min(ERROR_TEXT_BYTES);
+        while !text.is_char_boundary(len) {
+            len -= 1;
+        }
+        let mut bytes = [0; ERROR_TEXT_BYTES];
+        bytes[..len].copy_from_slice(&text.as_bytes()[..len]);
+        Self {
+            bytes,
+            len,
+            cut: len < text.len(),
+        }
+    }
+
+    /// The text held (without the mark of a cut).
+    pub fn as_str(&self) -> &str {
+        // Always valid: `new` copies whole characters only.
+        std::str::from_utf8(&self.bytes[..self.len]).unwrap_or_default()
+    }
+
+    /// Whether it holds nothing.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+impl Default for ErrorText {
+    fn default() -> Self {
+        Self::new("")
+    }
+}
+
+impl std::fmt::Display for ErrorText {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())?;
+        if self.cut {
+            f.write_str("…")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::fmt::Debug for ErrorText {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:?}", self.to_string())
+    }
+}
+
+/// What a site's loop hands to the printer once per report interval: plain data, copied.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SiteReport {
+    /// The site's status as it stands (a read-only view: nothing published changes).
+    pub status: SiteStatus,
+    /// The other site's presence.
+    pub presence: Presence,
+    /// Publish failures so far.
+    pub send_errors: u64,
+    /// The latest link error (publish failure or rejected sample), empty if none.
+    pub last_error: ErrorText,
+}
+
+impl SiteReport {
+    /// Events that set the latest link error so far: publish failures and rejected
+    /// samples. The printer shows the error again only when this grew.
+    pub fn link_errors(&self) -> u64 {
+        self.send_errors + self.status.link.rejected
+    }
+}
+
+/// Formats the reports of one site into text, on the printer's thread: the report line,
+/// the latest link error when a new one happened since the previous line, and how many
+/// reports the loop dropped because the printer lagged.
+#[derive(Debug, Default)]
+pub struct ReportPrinter {
+    errors_shown: u64,
+    dropped_shown: u64,
+}
+
+impl ReportPrinter {
+    /// The text for `report`, the loop having dropped `dropped` reports so far.
+    pub fn text(&mut self, report: &SiteReport, dropped: u64) -> String {
+        let site = report.status.site;
+        let mut out = format_line(&report.status);
+        out += &format!(" peer={:?}", report.presence);
+        let errors = report.link_errors();
+        if errors > self.errors_shown && !report.last_error.is_empty() {
+            out += &format!("\n[{site}] last link error: {}", report.last_error);
+        }
+        self.errors_shown = self.errors_shown.max(errors);
+        if dropped > self.dropped_shown {
+            let n = dropped - self.dropped_shown;
+            out += &format!("\n[{site}] {n} report line(s) dropped: the printer lagged");
+            self.dropped_shown = dropped;
+        }
+        out
+    }
+}
 
 fn us(v: Option<f64>) -> String {
     v.map_or_else(|| "-".into(), |x| format!("{x:.0}"))
@@ -17,7 +133,7 @@ pub fn format_line(s: &SiteStatus) -> String {
         "[{site}] t={t:.1}s rate={rate:.1}Hz late p50/p99/max={lp50:.0}/{lp99:.0}/{lmax:.0}µs \
          | rtt p50/p99={r50}/{r99}µs owd in/out={oi}/{oo}µs offset={off}µs \
          | sent={sent} answered={ans:.2}% rx={rx} lost={lost} reordered={reo} dup={dup} \
-         stale={stale} rejected={rej} overflow={ovf} | force={f:.2}N trips={trips} faults={faults}",
+         stale={stale} rejected={rej} jumps={jumps} overflow={ovf} | force={f:.2}N trips={trips} faults={faults}",
         site = s.site,
         t = s.uptime_s,
         rate = l.rate_hz,
@@ -37,6 +153,7 @@ pub fn format_line(s: &SiteStatus) -> String {
         dup = k.duplicates,
         stale = k.stale,
         rej = k.rejected,
+        jumps = k.jumps,
         ovf = k.overflow,
         f = s.force_n,
         trips = s.trips,
@@ -88,8 +205,8 @@ impl SiteSummary {
             100.0 * k.answered_fraction
         );
         out += &format!(
-            "received  {} accepted; {} lost, {} reordered, {} duplicate, {} stale, {} rejected, {} queue overflow\n",
-            k.received, k.lost, k.reordered, k.duplicates, k.stale, k.rejected, k.overflow
+            "received  {} accepted; {} lost, {} reordered, {} duplicate, {} stale, {} rejected, {} out of window, {} queue overflow\n",
+            k.received, k.lost, k.reordered, k.duplicates, k.stale, k.rejected, k.jumps, k.overflow
         );
         out += &format!(
             "safety    {} watchdog trips; faults: {}; {} send errors, {} device errors\n",
@@ -103,5 +220,68 @@ impl SiteSummary {
             self.device_errors
         );
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msg::{FaultFlags, Header, LinkReport, LoopReport, Site};
+
+    fn report(rejected: u64, send_errors: u64, error: &str) -> SiteReport {
+        SiteReport {
+            status: SiteStatus {
+                header: Header { seq: 3, sent_ns: 0 },
+                site: Site::Slave,
+                uptime_s: 1.0,
+                loop_report: LoopReport::default(),
+                link: LinkReport {
+                    rejected,
+                    ..LinkReport::default()
+                },
+                faults: FaultFlags::default(),
+                last_trip_ns: None,
+                last_trip_age_ns: None,
+                trips: 0,
+                force_n: 0.0,
+                simulated: false,
+            },
+            presence: Presence::Alive,
+            send_errors,
+            last_error: ErrorText::new(error),
+        }
+    }
+
+    #[test]
+    fn error_text_is_cut_at_a_character_boundary() {
+        let long = "é".repeat(ERROR_TEXT_BYTES); // two bytes each
+        let t = ErrorText::new(&long);
+        assert_eq!(t.as_str().len(), ERROR_TEXT_BYTES);
+        assert_eq!(t.as_str().chars().count(), ERROR_TEXT_BYTES / 2);
+        assert!(t.to_string().ends_with('…'));
+        let odd = format!("x{long}");
+        assert_eq!(ErrorText::new(&odd).as_str().len(), ERROR_TEXT_BYTES - 1);
+        assert_eq!(ErrorText::new("short").to_string(), "short");
+        assert!(ErrorText::default().is_empty());
+    }
+
+    #[test]
+    fn printer_shows_a_link_error_once_and_counts_dropped_reports() {
+        let mut p = ReportPrinter::default();
+        let first = p.text(&report(1, 0, "rejected command sample: bad crc"), 0);
+        assert!(first.contains("peer=Alive"), "{first}");
+        assert!(first.contains("rejected=1"), "{first}");
+        assert!(first.contains("[slave] last link error: rejected command sample: bad crc"));
+        let again = p.text(&report(1, 0, "rejected command sample: bad crc"), 0);
+        assert!(!again.contains("last link error"), "{again}");
+        let send = p.text(&report(1, 1, "send: closed"), 3);
+        assert!(send.contains("last link error: send: closed"), "{send}");
+        assert!(send.contains("3 report line(s) dropped"), "{send}");
+        let later = p.text(&report(1, 1, "send: closed"), 5);
+        assert!(
+            later.contains("\n[slave] 2 report line(s) dropped"),
+            "{later}"
+        );
+        assert!(!later.contains("last link error"), "{later}");
     }
 }

@@ -1,8 +1,27 @@
-//! The real-time driver: a fixed-rate loop on its own thread that calls a site's `tick`
-//! at absolute deadlines (no drift), prints a report line at a fixed interval, and stops on
-//! a flag or after a duration. This is the only place that sleeps.
+//! The real-time driver: a fixed-rate loop on its own thread that calls a site's `tick` at
+//! absolute deadlines `start + k · period` (no drift), and stops on a flag or after a
+//! duration. This is the only place that sleeps.
+//!
+//! Contract:
+//! - Each tick starts at or after its deadline. A tick that starts more than
+//!   `MAX_CATCH_UP` periods late skips the deadlines it missed (whole periods), so an
+//!   overload never runs ticks back to back; otherwise every deadline gets its tick.
+//! - Once per report interval the loop asks the site for a report (`Tickable::report`,
+//!   read-only, plain `Copy` data) and offers it to a bounded queue with `try_send`. It
+//!   never formats, prints or waits: when the printer lags, the report is dropped and
+//!   counted. The printer runs on the thread that calls [`Running::drain`] (the main
+//!   thread of a site process).
+//! - [`run_process`] stops the loop on SIGINT, SIGTERM or SIGHUP like at the end of its
+//!   duration: summary printed and written, link closed, exit status 0.
+
+mod process;
+
+pub use process::{
+    run_process, start_site, stop_on_signals, write_json, Finish, RunError, Started,
+};
 
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -11,10 +30,14 @@ use crate::time::{Clock, RealClock};
 
 /// Something the loop drives.
 pub trait Tickable: Send + 'static {
+    /// What the site reports once per report interval: plain data the loop copies to the
+    /// printer's thread.
+    type Report: Copy + Send + 'static;
     /// One control period, started at `now_ns` for the deadline `deadline_ns`.
     fn tick(&mut self, now_ns: u64, deadline_ns: u64);
-    /// A one-line report of the site's figures, printed every report interval.
-    fn report_line(&mut self, now_ns: u64) -> String;
+    /// The site's figures at `now_ns`. Read-only: asking for it changes nothing the site
+    /// publishes, however often it is asked.
+    fn report(&self, now_ns: u64) -> Self::Report;
 }
 
 /// How to drive the loop.
@@ -24,7 +47,7 @@ pub struct LoopOptions {
     pub rate_hz: f64,
     /// Stop after this long (run until stopped when `None`).
     pub duration: Option<Duration>,
-    /// Print a report line this often.
+    /// Offer a report to the printer this often.
     pub report_every: Duration,
     /// Name of the loop thread.
     pub thread_name: String,
@@ -32,241 +55,177 @@ pub struct LoopOptions {
 
 /// Falling further behind than this many periods skips the missed ticks instead of
 /// running them back to back.
-const MAX_CATCH_UP: u64 = 10;
+pub const MAX_CATCH_UP: u64 = 10;
 
-/// Starts the loop thread; it returns the site when it stops.
+/// Reports the queue to the printer holds; one more while it lags is dropped.
+pub const REPORT_QUEUE: usize = 4;
+
+/// A report as the printer receives it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Delivered<R> {
+    /// The site's report.
+    pub report: R,
+    /// Reports the loop dropped so far because the queue was full.
+    pub dropped: u64,
+}
+
+/// What the loop did, known when it has stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct LoopEnd {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Deadlines (within the duration) skipped because the loop was too far behind.
+    pub skipped: u64,
+    /// Reports dropped because the printer lagged.
+    pub reports_dropped: u64,
+}
+
+/// How many deadlines to move on after a tick that started at `now_ns` for
+/// `deadline_ns`: one, or past every missed deadline when more than [`MAX_CATCH_UP`]
+/// periods late.
+pub fn deadlines_to_advance(now_ns: u64, deadline_ns: u64, period_ns: u64) -> u64 {
+    let behind = now_ns.saturating_sub(deadline_ns) / period_ns;
+    if behind > MAX_CATCH_UP {
+        1 + behind
+    } else {
+        1
+    }
+}
+
+/// A loop thread running, with the queue its reports arrive on.
+pub struct Running<T: Tickable> {
+    handle: JoinHandle<(T, LoopEnd)>,
+    reports: Receiver<Delivered<T::Report>>,
+    thread: String,
+}
+
+impl<T: Tickable> Running<T> {
+    /// Hands each report to `sink` on the calling thread as it arrives, until the loop
+    /// stops; then returns the site and what the loop did.
+    pub fn drain(
+        self,
+        mut sink: impl FnMut(Delivered<T::Report>),
+    ) -> Result<(T, LoopEnd), RunError> {
+        // Ends when the loop thread returns (or panics) and drops its sender.
+        for d in self.reports.iter() {
+            sink(d);
+        }
+        self.handle.join().map_err(|_| RunError::LoopPanicked {
+            thread: self.thread,
+        })
+    }
+
+    /// Waits for the loop to stop, discarding its reports.
+    pub fn join(self) -> Result<(T, LoopEnd), RunError> {
+        self.drain(|_| {})
+    }
+}
+
+/// Starts the loop thread; [`Running::drain`] or [`Running::join`] returns the site when
+/// it stops.
 pub fn spawn<T: Tickable>(
-    mut site: T,
+    site: T,
     clock: Arc<RealClock>,
     opts: LoopOptions,
     stop: Arc<AtomicBool>,
-) -> std::io::Result<JoinHandle<T>> {
+) -> Result<Running<T>, RunError> {
+    let (tx, reports) = std::sync::mpsc::sync_channel(REPORT_QUEUE);
+    let thread = opts.thread_name.clone();
+    let handle = std::thread::Builder::new()
+        .name(thread.clone())
+        .spawn(move || run_loop(site, &clock, &opts, &stop, tx))
+        .map_err(|source| RunError::LoopSpawn {
+            thread: thread.clone(),
+            source,
+        })?;
+    Ok(Running {
+        handle,
+        reports,
+        thread,
+    })
+}
+
+/// Offers a report to the printer once per interval, never waiting for it.
+struct ReportGate<R> {
+    tx: SyncSender<Delivered<R>>,
+    every_ns: u64,
+    next_ns: u64,
+    dropped: u64,
+}
+
+impl<R> ReportGate<R> {
+    fn offer(&mut self, now_ns: u64, report: impl FnOnce() -> R) {
+        if now_ns < self.next_ns {
+            return;
+        }
+        self.next_ns += self.every_ns;
+        if self.next_ns <= now_ns {
+            self.next_ns = now_ns + self.every_ns;
+        }
+        let d = Delivered {
+            report: report(),
+            dropped: self.dropped,
+        };
+        // A printer that has gone (receiver dropped) just means nobody reads.
+        if let Err(TrySendError::Full(_)) = self.tx.try_send(d) {
+            self.dropped += 1;
+        }
+    }
+}
+
+fn run_loop<T: Tickable>(
+    mut site: T,
+    clock: &RealClock,
+    opts: &LoopOptions,
+    stop: &AtomicBool,
+    tx: SyncSender<Delivered<T::Report>>,
+) -> (T, LoopEnd) {
     let period = (1e9 / opts.rate_hz).round().max(1.0) as u64;
-    std::thread::Builder::new()
-        .name(opts.thread_name.clone())
-        .spawn(move || {
-            let start = clock.now_ns();
-            let end = opts.duration.map(|d| start + d.as_nanos() as u64);
-            let report = opts.report_every.as_nanos().max(1) as u64;
-            let mut next_report = start + report;
-            let mut k = 0u64;
-            while !stop.load(Ordering::Relaxed) {
-                let deadline = start + k * period;
-                if end.is_some_and(|e| deadline >= e) {
-                    break;
-                }
-                let mut now = clock.now_ns();
-                if now < deadline {
-                    std::thread::sleep(Duration::from_nanos(deadline - now));
-                    now = clock.now_ns();
-                }
-                site.tick(now, deadline);
-                k += 1;
-                let behind = now.saturating_sub(deadline) / period;
-                if behind > MAX_CATCH_UP {
-                    k += behind;
-                }
-                if now >= next_report {
-                    println!("{}", site.report_line(now));
-                    next_report += report;
-                }
-            }
-            site
-        })
+    let start = clock.now_ns();
+    // Deadlines start + k · period for k < slots fall within the duration.
+    let slots = opts
+        .duration
+        .map_or(u64::MAX, |d| (d.as_nanos() as u64).div_ceil(period));
+    let every_ns = opts.report_every.as_nanos().max(1) as u64;
+    let mut gate = ReportGate {
+        tx,
+        every_ns,
+        next_ns: start + every_ns,
+        dropped: 0,
+    };
+    let (mut k, mut ticks) = (0u64, 0u64);
+    while k < slots && !stop.load(Ordering::Relaxed) {
+        let deadline = start + k * period;
+        let mut now = clock.now_ns();
+        if now < deadline {
+            std::thread::sleep(Duration::from_nanos(deadline - now));
+            now = clock.now_ns().max(deadline);
+        }
+        site.tick(now, deadline);
+        ticks += 1;
+        k += deadlines_to_advance(now, deadline, period);
+        gate.offer(now, || site.report(now));
+    }
+    let end = LoopEnd {
+        ticks,
+        skipped: k.min(slots) - ticks,
+        reports_dropped: gate.dropped,
+    };
+    (site, end)
 }
 
 /// Runs `site` on its own loop thread until the duration ends or the process receives
-/// SIGINT/SIGTERM, and returns it.
+/// SIGINT/SIGTERM/SIGHUP, handing its reports to `sink` on the calling thread; returns
+/// the site and what the loop did.
 pub fn run_until_stopped<T: Tickable>(
     site: T,
     clock: Arc<RealClock>,
     opts: LoopOptions,
-) -> std::io::Result<T> {
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    // A second handler cannot be installed in the same process (tests, embedding); the
-    // loop then stops on its duration only.
-    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    let handle = spawn(site, clock, opts, stop)?;
-    handle
-        .join()
-        .map_err(|_| std::io::Error::other("the loop thread panicked"))
-}
-
-/// A site that can end its run: final summary, link closed.
-pub trait Finish {
-    /// Closes the link and returns the end-of-run summary at `now_ns`.
-    fn finish(&mut self, now_ns: u64) -> crate::report::SiteSummary;
-}
-
-/// Why a site process stopped with an error.
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    /// A command-line option is out of range.
-    #[error("{0}")]
-    Args(String),
-    /// The configuration (file or command-line override) was refused.
-    #[error(transparent)]
-    Config(#[from] crate::error::ConfigError),
-    /// The Zenoh session could not be started.
-    #[error(transparent)]
-    Transport(#[from] crate::error::TransportError),
-    /// The loop thread could not start or panicked.
-    #[error("control loop: {0}")]
-    Loop(std::io::Error),
-    /// The summary file could not be written.
-    #[error("writing {}: {source}", path.display())]
-    Summary {
-        /// File named.
-        path: std::path::PathBuf,
-        /// Underlying error.
-        source: std::io::Error,
-    },
-}
-
-/// What a site process has once its link is up, before its loop starts.
-pub struct Started {
-    /// The site's Zenoh link.
-    pub link: crate::transport::zenoh_link::ZenohLink,
-    /// The real clock the link stamps arrivals with.
-    pub clock: Arc<RealClock>,
-    /// How to drive the loop.
-    pub opts: LoopOptions,
-}
-
-/// Applies the command-line overrides, opens the site's Zenoh session and prints where
-/// it listens, connects, publishes and subscribes.
-pub fn start_site(
-    site: crate::msg::Site,
-    args: &crate::cli::RunArgs,
-    zenoh: &mut crate::config::ZenohSection,
-    keys: &crate::config::KeyPlan,
-    rates: &crate::config::LoopSection,
-) -> Result<Started, RunError> {
-    let duration = args.duration().map_err(RunError::Args)?;
-    zenoh.apply_overrides(&args.listen, &args.connect)?;
-    let keys = keys.resolve(site);
-    let clock = Arc::new(RealClock::new());
-    let link = crate::transport::zenoh_link::ZenohLink::open(zenoh, &keys, clock.clone())?;
-    println!(
-        "teleop-{site}: {} mode, listen {:?}, connect {:?}, {} Hz\n{}",
-        zenoh.mode.as_str(),
-        zenoh.listen,
-        zenoh.connect,
-        rates.rate_hz,
-        keys.describe()
-    );
-    let opts = LoopOptions {
-        rate_hz: rates.rate_hz,
-        duration,
-        report_every: Duration::from_secs_f64(rates.report_interval_s),
-        thread_name: format!("{site}-loop"),
-    };
-    Ok(Started { link, clock, opts })
-}
-
-/// Runs a site process to its end: the loop until stopped, then the printed summary (and
-/// its JSON when `summary_json` is given).
-pub fn run_process<T: Tickable + Finish>(
-    site: T,
-    clock: Arc<RealClock>,
-    opts: LoopOptions,
-    summary_json: Option<&std::path::Path>,
-) -> Result<crate::report::SiteSummary, RunError> {
-    let mut site = run_until_stopped(site, clock.clone(), opts).map_err(RunError::Loop)?;
-    let summary = site.finish(clock.now_ns());
-    print!("{}", summary.to_text());
-    if let Some(path) = summary_json {
-        write_json(path, &summary).map_err(|source| RunError::Summary {
-            path: path.to_path_buf(),
-            source,
-        })?;
-    }
-    Ok(summary)
-}
-
-/// Writes a summary as pretty JSON and says where.
-pub fn write_json<S: serde::Serialize>(path: &std::path::Path, value: &S) -> std::io::Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
-    }
-    let text = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
-    std::fs::write(path, text + "\n")?;
-    println!("wrote {}", path.display());
-    Ok(())
+    sink: impl FnMut(Delivered<T::Report>),
+) -> Result<(T, LoopEnd), RunError> {
+    let stop = stop_on_signals()?;
+    spawn(site, clock, opts, stop)?.drain(sink)
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    struct Counter {
-        ticks: u64,
-        last_deadline: u64,
-    }
-
-    impl Tickable for Counter {
-        fn tick(&mut self, now_ns: u64, deadline_ns: u64) {
-            assert!(
-                now_ns >= deadline_ns,
-                "a tick never starts before its deadline"
-            );
-            self.ticks += 1;
-            self.last_deadline = deadline_ns;
-        }
-        fn report_line(&mut self, _now_ns: u64) -> String {
-            format!("{} ticks", self.ticks)
-        }
-    }
-
-    #[test]
-    fn runs_at_absolute_deadlines_for_the_duration() {
-        let clock = Arc::new(RealClock::new());
-        let opts = LoopOptions {
-            rate_hz: 500.0,
-            duration: Some(Duration::from_millis(200)),
-            report_every: Duration::from_secs(10),
-            thread_name: "test-loop".into(),
-        };
-        let stop = Arc::new(AtomicBool::new(false));
-        let c = spawn(
-            Counter {
-                ticks: 0,
-                last_deadline: 0,
-            },
-            clock,
-            opts,
-            stop,
-        )
-        .unwrap()
-        .join()
-        .unwrap();
-        // Deadlines are start + k · 2 ms for k < 100; skipped ticks only under overload.
-        assert!(c.ticks > 0 && c.ticks <= 100, "{} ticks", c.ticks);
-    }
-
-    #[test]
-    fn stop_flag_ends_the_loop() {
-        let clock = Arc::new(RealClock::new());
-        let opts = LoopOptions {
-            rate_hz: 1000.0,
-            duration: None,
-            report_every: Duration::from_secs(10),
-            thread_name: "test-loop".into(),
-        };
-        let stop = Arc::new(AtomicBool::new(false));
-        let h = spawn(
-            Counter {
-                ticks: 0,
-                last_deadline: 0,
-            },
-            clock,
-            opts,
-            stop.clone(),
-        )
-        .unwrap();
-        std::thread::sleep(Duration::from_millis(20));
-        stop.store(true, Ordering::SeqCst);
-        assert!(h.join().unwrap().ticks > 0);
-    }
-}
+mod tests;

@@ -5,10 +5,14 @@
 
 use crate::msg::WireMessage;
 use crate::msg::{decode, encode, Command, Echo, FaultFlags, Feedback, Header, Site, SiteStatus};
-use crate::report::{format_line, SiteSummary};
+use crate::report::{ErrorText, SiteReport, SiteSummary};
 use crate::safety::Trip;
 use crate::stats::{LinkMonitor, LoopMonitor, Verdict};
 use crate::transport::{Presence, SiteLink, Stream};
+
+/// How long an overrun or a sequence jump keeps its fault flag set in the status, at
+/// least (ns).
+pub const FAULT_WINDOW_NS: u64 = 1_000_000_000;
 
 /// A message that carries a header and an echo.
 pub trait Stamped {
@@ -95,7 +99,7 @@ pub struct SiteIo<L: SiteLink> {
     rejected_status: u64,
     send_errors: u64,
     last_error: Option<String>,
-    overruns_reported: u64,
+    simulated: bool,
 }
 
 impl<L: SiteLink> SiteIo<L> {
@@ -122,33 +126,49 @@ impl<L: SiteLink> SiteIo<L> {
             rejected_status: 0,
             send_errors: 0,
             last_error: None,
-            overruns_reported: 0,
+            simulated: false,
         }
     }
 
-    /// Records the start of a tick.
+    /// Records the start of a tick and collects what the link dropped since the previous
+    /// one: queue overflows, and payloads its gates refused (counted as rejected).
     pub fn begin_tick(&mut self, now_ns: u64, deadline_ns: u64) {
         self.started_ns.get_or_insert(now_ns);
         self.loop_mon.tick(deadline_ns, now_ns);
         let overflow = self.link.take_overflow();
         self.monitor.note_overflow(overflow);
+        let refused = self.link.take_refused(Stream::Control);
+        self.monitor.note_refused(refused.count);
+        if let Some(e) = refused.last {
+            let name = match self.site {
+                Site::Master => Feedback::NAME,
+                Site::Slave => Command::NAME,
+            };
+            self.last_error = Some(format!("rejected {name} sample: {e}"));
+        }
+        self.rejected_status += self.link.take_refused(Stream::Status).count;
     }
 
-    /// Drains the incoming control stream; returns the newest sample to apply, if any.
+    /// Drains the incoming control stream, at most
+    /// [`DRAIN_PER_TICK`](crate::transport::DRAIN_PER_TICK) samples (the rest wait for the
+    /// next tick); returns the newest sample to apply, if any. Only applied samples enter
+    /// the HLC delay statistic.
     pub fn drain_control<M: WireMessage + Stamped>(&mut self) -> Option<Received<M>> {
         let mut newest = None;
+        let mut rejected = None;
+        let mut taken = 0;
         while let Some(d) = self.link.try_recv(Stream::Control) {
-            if let Some(hlc) = d.hlc_ns {
-                self.monitor.note_hlc(hlc, d.received_ns);
-            }
             match decode::<M>(&d.payload) {
                 Err(e) => {
                     self.monitor.note_rejected();
-                    self.last_error = Some(format!("rejected {} sample: {e}", M::NAME));
+                    rejected = Some(e);
                 }
                 Ok(msg) => {
                     let a = self.monitor.accept(msg.header(), msg.echo(), d.received_ns);
                     if a.verdict == Verdict::Apply {
+                        if let Some(hlc) = d.hlc_ns {
+                            self.monitor.note_hlc(hlc, d.received_ns);
+                        }
                         newest = Some(Received {
                             msg,
                             received_ns: d.received_ns,
@@ -156,13 +176,26 @@ impl<L: SiteLink> SiteIo<L> {
                     }
                 }
             }
+            taken += 1;
+            if taken == crate::transport::DRAIN_PER_TICK {
+                self.monitor.note_drain_capped();
+                break;
+            }
+        }
+        if let Some(e) = rejected {
+            self.last_error = Some(format!("rejected {} sample: {e}", M::NAME));
         }
         newest
     }
 
-    /// Drains the other site's status stream, keeping the newest valid one.
+    /// Drains the other site's status stream, at most
+    /// [`DRAIN_PER_TICK`](crate::transport::DRAIN_PER_TICK) payloads, keeping the newest
+    /// valid one.
     pub fn drain_status(&mut self) {
-        while let Some(d) = self.link.try_recv(Stream::Status) {
+        for _ in 0..crate::transport::DRAIN_PER_TICK {
+            let Some(d) = self.link.try_recv(Stream::Status) else {
+                return;
+            };
             match decode::<SiteStatus>(&d.payload) {
                 Ok(s) => self.peer_status = Some(s),
                 Err(_) => self.rejected_status += 1,
@@ -197,31 +230,47 @@ impl<L: SiteLink> SiteIo<L> {
         }
     }
 
-    /// Publishes this site's status if one is due at `now_ns`.
+    /// Publishes this site's status if one is due at `now_ns`. This is the only place the
+    /// status sequence number advances.
     pub fn maybe_send_status(&mut self, now_ns: u64, snap: &SafetySnapshot) {
         if now_ns < self.next_status_ns {
             return;
         }
         self.next_status_ns = now_ns + self.status_period_ns;
+        self.status_seq += 1;
         let status = self.status(now_ns, snap);
         self.publish(Stream::Status, &status);
     }
 
-    /// This site's status at `now_ns`.
-    pub fn status(&mut self, now_ns: u64, snap: &SafetySnapshot) -> SiteStatus {
-        self.status_seq += 1;
+    /// Marks the status as coming from a site that drives simulated hardware.
+    pub fn with_simulated(mut self, simulated: bool) -> Self {
+        self.simulated = simulated;
+        self
+    }
+
+    /// Whether this site drives simulated hardware (as its status says).
+    pub fn simulated(&self) -> bool {
+        self.simulated
+    }
+
+    /// This site's status at `now_ns`, read-only: asking for it changes nothing. Its
+    /// header carries the sequence number of the latest published status (0 before the
+    /// first). OVERRUN and SEQUENCE_JUMP are set while their latest event is younger than
+    /// [`SiteIo::fault_window_ns`], whoever asks and however often.
+    pub fn status(&self, now_ns: u64, snap: &SafetySnapshot) -> SiteStatus {
         let mut faults = snap.faults;
-        // Overrun: deadlines missed by more than a period since the previous status.
-        let overruns = self.loop_mon.overruns();
-        faults.set(FaultFlags::OVERRUN, overruns > self.overruns_reported);
-        self.overruns_reported = overruns;
+        let recent = |at: Option<u64>| self.within_fault_window(at, now_ns);
+        faults.set(FaultFlags::OVERRUN, recent(self.loop_mon.last_overrun_ns()));
+        faults.set(FaultFlags::SEQUENCE_JUMP, recent(self.monitor.last_jump_ns()));
         SiteStatus {
             header: Header {
                 seq: self.status_seq,
                 sent_ns: now_ns,
             },
             site: self.site,
-            uptime_s: self.started_ns.map_or(0.0, |s| (now_ns - s) as f64 * 1e-9),
+            uptime_s: self
+                .started_ns
+                .map_or(0.0, |s| now_ns.saturating_sub(s) as f64 * 1e-9),
             loop_report: self.loop_mon.report(),
             link: self.monitor.report(),
             faults,
@@ -229,16 +278,23 @@ impl<L: SiteLink> SiteIo<L> {
             last_trip_age_ns: snap.last_trip_age_ns,
             trips: snap.trips,
             force_n: snap.force_n,
+            simulated: self.simulated,
         }
     }
 
-    /// The end-of-run summary at `now_ns`.
-    pub fn summary(
-        &mut self,
-        now_ns: u64,
-        snap: &SafetySnapshot,
-        device_errors: u64,
-    ) -> SiteSummary {
+    /// How long an overrun or a sequence jump keeps its fault flag set: a second, or
+    /// the status period when that is longer, so every published status in between
+    /// shows it.
+    pub fn fault_window_ns(&self) -> u64 {
+        FAULT_WINDOW_NS.max(self.status_period_ns)
+    }
+
+    fn within_fault_window(&self, at_ns: Option<u64>, now_ns: u64) -> bool {
+        at_ns.is_some_and(|t| now_ns.saturating_sub(t) < self.fault_window_ns())
+    }
+
+    /// The end-of-run summary at `now_ns` (read-only, like [`SiteIo::status`]).
+    pub fn summary(&self, now_ns: u64, snap: &SafetySnapshot, device_errors: u64) -> SiteSummary {
         let status = self.status(now_ns, snap);
         SiteSummary {
             faults: status.faults.names(),
@@ -262,15 +318,18 @@ impl<L: SiteLink> SiteIo<L> {
         summary
     }
 
-    /// The periodic report line, with the peer's presence and the latest link error.
-    pub fn report_line(&mut self, now_ns: u64, snap: &SafetySnapshot) -> String {
-        let presence = self.presence();
-        let mut line = format_line(&self.status(now_ns, snap));
-        line += &format!(" peer={presence:?}");
-        if let Some(e) = self.last_error.take() {
-            line += &format!("\n[{}] last link error: {e}", self.site);
+    /// The periodic report at `now_ns`: plain data for a printer on another thread, built
+    /// without allocating and without changing anything (see [`SiteIo::status`]).
+    pub fn report(&self, now_ns: u64, snap: &SafetySnapshot) -> SiteReport {
+        SiteReport {
+            status: self.status(now_ns, snap),
+            presence: self.presence(),
+            send_errors: self.send_errors,
+            last_error: self
+                .last_error
+                .as_deref()
+                .map_or_else(ErrorText::default, ErrorText::new),
         }
-        line
     }
 
     /// The other site's presence.
@@ -288,3 +347,6 @@ impl<L: SiteLink> SiteIo<L> {
         self.rejected_status
     }
 }
+
+#[cfg(test)]
+mod status_tests;

@@ -7,14 +7,14 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use serde::Serialize;
-use teleop_master::device::Device;
+use teleop_master::simulated::Device;
 use teleop_master::site::MasterSite;
 use teleop_plants::instrumented::InstrumentedRobot;
 use teleop_shared::msg::FeedbackFlags;
 use teleop_shared::report::SiteSummary;
 use teleop_shared::time::{secs_to_ns, Clock, VirtualClock, NS_PER_S};
 use teleop_shared::transport::inproc::{self, InProcLink};
-use teleop_slave::setup;
+use teleop_slave::{setup, simulated};
 use teleop_slave::site::SlaveSite;
 
 use crate::metrics::{Rms, SessionMetrics};
@@ -87,18 +87,17 @@ type Slave = SlaveSite<InstrumentedRobot, InProcLink>;
 fn build(sc: &Scenario, clock: &VirtualClock) -> Result<(Master, Slave), SessionError> {
     let (lm, ls) = inproc::pair(Arc::new(clock.clone()) as Arc<dyn Clock>);
     let s = &sc.session;
-    let device = sc
-        .master
-        .device
-        .build()
+    let device = Device::new(&sc.master.device)
         .map_err(|(field, reason)| SessionError::Device { field, reason })?;
     let sl = &sc.slave;
-    let robot = setup::robot(&sc.file, &sl.robot, &sl.sensor)?;
-    let compensator = setup::compensator(&sc.file, &sl.compensation)?;
+    let robot = simulated::robot(&sc.file, &sl.robot, &sl.sensor)?;
+    let compensator = setup::compensator(&sc.file, &sl.compensation, &sl.sensor)?;
     let m = &sc.master;
-    let master = MasterSite::new(device, lm, s.rate_hz, s.status_hz, &m.haptics, &m.safety);
+    let master = MasterSite::new(device, lm, s.rate_hz, s.status_hz, &m.haptics, &m.safety)
+        .with_simulated(true);
     let slave = SlaveSite::new(robot, ls, s.rate_hz, s.status_hz, &sl.mapping, &sl.safety)
-        .with_compensator(compensator, sl.compensation.contact_threshold_n);
+        .with_compensator(compensator, sl.compensation.contact_threshold_n)
+        .with_simulated(true);
     Ok((master, slave))
 }
 
@@ -120,12 +119,15 @@ impl Meter {
         let (mt, st) = (m.trace()?, s.trace()?);
         let following = st.output.flags.has(FeedbackFlags::FOLLOWING);
         let contact = st.output.flags.has(FeedbackFlags::CONTACT);
+        // A tick whose device could not be read has no row (the simulated devices do not
+        // fail; a fault-injection scenario would show here as missing rows).
+        let (handle, wrench) = (mt.handle?, st.wrench?);
         let (hp, tp, tool) = (
-            mt.handle.pose.position,
+            handle.pose.position,
             st.output.target.position,
             st.tool.pose.position,
         );
-        let (fe, fr) = (st.wrench.force, mt.output.force);
+        let (fe, fr) = (wrench.force, mt.output.force);
         let truth = s
             .robot()
             .robot()

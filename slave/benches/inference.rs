@@ -1,4 +1,4 @@
-//! Inference cost per sample of every identification model of `teleop_slave::identify`:
+//! Inference cost per sample of every identification model of `teleop_identify`:
 //! the eq. 4 curve fit (`cf`), the eq. 6 network (`ann`), seed 001's least squares (`ls`),
 //! seed 003's inertial baseline (`inertial`) and 6D network (`dnn`, 8-8-8), and seed 002's
 //! NARX model run closed loop over one insertion cycle (`narx`, reported per sample).
@@ -14,15 +14,13 @@ use std::time::{Duration, Instant};
 
 use criterion::{Criterion, Throughput};
 use nalgebra::{UnitQuaternion, Vector3};
-use teleop_slave::identify::ann::{self, AnnModel};
-use teleop_slave::identify::cf::{self, CfOptions, Eq4Params};
-use teleop_slave::identify::dnn::{self, DnnConfig, DnnModel};
-use teleop_slave::identify::inertial::{
-    self, InertialConfig, InertialModel, MotionSample, MotionState,
-};
-use teleop_slave::identify::ls::{self, LsConfig, LsModel, StaticSample};
-use teleop_slave::identify::mlp::SplitMix64;
-use teleop_slave::identify::narx::{self, Cycle, NarxConfig, NarxModel};
+use teleop_identify::ann::{self, AnnModel};
+use teleop_identify::cf::{self, CfOptions, Eq4Params};
+use teleop_identify::dnn::{self, DnnConfig, DnnModel};
+use teleop_identify::inertial::{self, InertialConfig, InertialModel, MotionSample, MotionState};
+use teleop_identify::ls::{self, LsConfig, LsModel, StaticSample};
+use teleop_identify::mlp::SplitMix64;
+use teleop_identify::narx::{self, Cycle, NarxConfig, NarxModel};
 
 /// Gravity in the base frame (m/s²).
 const GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];

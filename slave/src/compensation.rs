@@ -12,11 +12,11 @@
 //! [`Compensator::step`] is pure: the pose, the reading and the period are passed in.
 
 use nalgebra::{UnitQuaternion, Vector3};
-use teleop_shared::hw::WrenchReading;
+use teleop_shared::hw::{BaseWrench, SensorWrench};
 use teleop_shared::math::Iso;
 
-use crate::identify::inertial::MotionState;
-use crate::tool_model::{ModelFile, OrientationFrame, ToolModel};
+use teleop_identify::inertial::MotionState;
+use teleop_identify::tool_model::{ModelFile, OrientationFrame, ToolModel};
 
 /// Largest accepted angle (degrees) between the calibration a model was trained with and
 /// the one the slave is configured with.
@@ -25,12 +25,6 @@ pub const CALIBRATION_MISMATCH_DEG: f64 = 0.1;
 /// Why a model cannot be used online.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CompensationError {
-    /// The model is not a tool compensation model.
-    #[error("a {method} model does not compensate the tool (the NARX estimator takes the needle motor's state)")]
-    NotAToolModel {
-        /// Its method.
-        method: &'static str,
-    },
     /// The model was trained on sensor orientations made with another calibration.
     #[error("the model was trained with a sensor-in-flange rotation {angle_deg:.2}° away from the configured calibration")]
     CalibrationMismatch {
@@ -97,9 +91,9 @@ impl MotionEstimator {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Compensated {
     /// The interaction wrench, base frame (N, N·m about the sensor origin).
-    pub interaction: WrenchReading,
+    pub interaction: BaseWrench,
     /// The tool load subtracted (sensor frame), when a model is loaded.
-    pub load: Option<WrenchReading>,
+    pub load: Option<SensorWrench>,
 }
 
 /// Raw reading → interaction wrench in the base frame.
@@ -136,9 +130,6 @@ impl Compensator {
         if !(motion_filter_s.is_finite() && motion_filter_s > 0.0) {
             return Err(CompensationError::BadFilter(motion_filter_s));
         }
-        if let ToolModel::Narx(_) = file.model {
-            return Err(CompensationError::NotAToolModel { method: "narx" });
-        }
         if let Some([w, x, y, z]) = file.sensor_in_flange {
             let trained = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
             let angle_deg = trained.angle_to(&sensor_in_flange).to_degrees();
@@ -159,9 +150,10 @@ impl Compensator {
         self.model.as_ref().map(ToolModel::method)
     }
 
-    /// One period: `raw` read with the flange at `flange` (base frame), `dt` seconds after
-    /// the previous call.
-    pub fn step(&mut self, raw: &WrenchReading, flange: &Iso, dt: f64) -> Compensated {
+    /// One period: `raw` (sensor frame) read with the flange at `flange` (base frame), `dt`
+    /// seconds after the previous call. Only a sensor-frame reading can be passed: a
+    /// base-frame source is used as it is by the site and never comes here.
+    pub fn step(&mut self, raw: &SensorWrench, flange: &Iso, dt: f64) -> Compensated {
         // Only the inertial and dnn models read the motion; the others skip its estimate.
         let mut state = match &self.model {
             Some(m) if m.needs_motion() => self.motion.step(flange, dt),
@@ -179,25 +171,18 @@ impl Compensator {
         let load = self
             .model
             .as_ref()
-            .and_then(|m| m.predict_load(&state, None))
-            .map(|l| WrenchReading {
-                force: l.force,
-                torque: l.torque.unwrap_or_else(Vector3::zeros),
-            });
-        let (f, t) = match &load {
-            Some(l) => (raw.force - l.force, raw.torque - l.torque),
-            None => (raw.force, raw.torque),
+            .map(|m| m.predict_load(&state, None))
+            .map(|l| SensorWrench::new(l.force, l.torque.unwrap_or_else(Vector3::zeros)));
+        let contact = match &load {
+            Some(l) => *raw - *l,
+            None => *raw,
         };
         Compensated {
-            interaction: WrenchReading {
-                force: r_bs * f,
-                torque: r_bs * t,
-            },
+            interaction: contact.in_base(&r_bs),
             load,
         }
     }
 }
 
 #[cfg(test)]
-#[path = "compensation_tests.rs"]
 mod tests;

@@ -3,6 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+#[cfg(not(feature = "sim"))]
+use teleop_shared::config::SimulatedOnly;
+#[cfg(feature = "sim")]
 use teleop_plants::spring_wall::SpringWallConfig;
 use teleop_shared::config::{
     check_range, load_checked, KeyPlan, LoopSection, SafetySection, Source, Validate, ZenohSection,
@@ -14,6 +17,9 @@ fn d_scale() -> f64 {
 }
 fn d_speed() -> f64 {
     0.5
+}
+fn d_angular_speed() -> f64 {
+    180.0
 }
 fn d_min() -> [f64; 3] {
     [0.2, -0.3, 0.1]
@@ -32,6 +38,10 @@ pub struct MappingSection {
     /// Largest tool target speed (m/s); faster commands are followed at this speed.
     #[serde(default = "d_speed")]
     pub max_speed_m_s: f64,
+    /// Largest tool target angular speed (degrees/s); faster turns are followed at this
+    /// rate about the commanded axis.
+    #[serde(default = "d_angular_speed")]
+    pub max_angular_speed_deg_s: f64,
     /// Lower corner of the allowed tool workspace box (m, robot base frame).
     #[serde(default = "d_min")]
     pub workspace_min: [f64; 3],
@@ -45,23 +55,41 @@ impl Default for MappingSection {
         Self {
             motion_scale: d_scale(),
             max_speed_m_s: d_speed(),
+            max_angular_speed_deg_s: d_angular_speed(),
             workspace_min: d_min(),
             workspace_max: d_max(),
         }
     }
 }
 
-/// `[robot]`: which robot the slave drives.
+/// The parameters of `[robot] kind = "spring-wall"`.
+#[cfg(feature = "sim")]
+pub type SpringWallSection = SpringWallConfig;
+/// The parameters of `[robot] kind = "spring-wall"` (not buildable without `sim`).
+#[cfg(not(feature = "sim"))]
+pub type SpringWallSection = SimulatedOnly;
+
+/// `[robot]`: which robot the slave drives. The one kind today is simulated (the `sim`
+/// feature, on by default); a build without it refuses it when it starts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum RobotSection {
     /// A simulated Cartesian robot pressing into a compliant wall.
-    SpringWall(SpringWallConfig),
+    SpringWall(SpringWallSection),
+}
+
+impl RobotSection {
+    /// The `kind` as written in the file.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            RobotSection::SpringWall(_) => "spring-wall",
+        }
+    }
 }
 
 impl Default for RobotSection {
     fn default() -> Self {
-        RobotSection::SpringWall(SpringWallConfig::default())
+        RobotSection::SpringWall(SpringWallSection::default())
     }
 }
 
@@ -69,7 +97,8 @@ impl Default for RobotSection {
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum SensorSection {
-    /// The simulated robot's own contact force, ideal and already in the base frame.
+    /// The simulated robot's own contact force, ideal and already in the base frame (it
+    /// is used as it is: no compensation, no rotation).
     #[default]
     Contact,
     /// A simulated force/torque sensor with its tool between the flange and the tip.
@@ -181,6 +210,14 @@ impl MappingSection {
     pub fn validate(&self, src: &Source, table: &str) -> Result<(), ConfigError> {
         check_range(src, table, "motion_scale", self.motion_scale, 1e-3, 100.0)?;
         check_range(src, table, "max_speed_m_s", self.max_speed_m_s, 1e-3, 10.0)?;
+        check_range(
+            src,
+            table,
+            "max_angular_speed_deg_s",
+            self.max_angular_speed_deg_s,
+            0.1,
+            3600.0,
+        )?;
         for i in 0..3 {
             let (lo, hi) = (self.workspace_min[i], self.workspace_max[i]);
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
@@ -197,7 +234,15 @@ impl MappingSection {
 }
 
 impl RobotSection {
+    /// Checks the robot's parameters (a build without `sim` refuses the kind when it
+    /// builds the robot).
+    #[cfg(not(feature = "sim"))]
+    pub fn validate(&self, _src: &Source, _table: &str) -> Result<(), ConfigError> {
+        Ok(())
+    }
+
     /// Checks the robot's parameters.
+    #[cfg(feature = "sim")]
     pub fn validate(&self, src: &Source, table: &str) -> Result<(), ConfigError> {
         match self {
             RobotSection::SpringWall(c) => c

@@ -6,14 +6,16 @@
 //! `p_t = p_s0 + s · (p_m − p_m0)`,  `R_t = (R_m R_m0⁻¹) R_s0`
 //!
 //! (a re-indexed, scaled form of the mapping of seed 000 eq. 2; the calibrated mapping
-//! between the two base frames joins it in a later step). Every engagement — the clutch
-//! pressed again, or commands resuming after the watchdog tripped — takes new anchors, so
-//! the robot never jumps to where the master went meanwhile. The target then moves at most
-//! `max_speed · dt` per step and is clamped to the workspace box. Otherwise the target holds.
+//! between the two base frames joins it in a later step). Every engagement — the operator
+//! engaging again after a clutch, commands resuming after the watchdog tripped, or the
+//! robot reading again after a device fault — takes new anchors, so the robot never jumps
+//! to where the master went meanwhile. The target then moves at most `max_speed · dt` and
+//! turns at most `max_angular_speed · dt` per step, and is clamped to the workspace box.
+//! Otherwise (not engaged, stale, master lost, device fault) the target holds.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use teleop_shared::hw::ToolState;
-use teleop_shared::math::Iso;
+use teleop_shared::math::{Iso, WirePose};
 use teleop_shared::msg::{Command, FeedbackFlags};
 use teleop_shared::safety::{Freshness, Trip, Watchdog};
 
@@ -24,6 +26,8 @@ pub struct SlaveCoreConfig {
     pub motion_scale: f64,
     /// Largest target speed (m/s).
     pub max_speed_m_s: f64,
+    /// Largest target angular speed (rad/s).
+    pub max_angular_speed_rad_s: f64,
     /// Workspace box, lower corner (m).
     pub workspace_min: Vector3<f64>,
     /// Workspace box, upper corner (m).
@@ -35,8 +39,10 @@ pub struct SlaveCoreConfig {
 /// Input of one step.
 #[derive(Debug, Clone, Copy)]
 pub struct SlaveInput<'a> {
-    /// The robot's tool, read this tick.
+    /// The robot's tool: read this tick, or the last good reading when `device_fault`.
     pub tool: &'a ToolState,
+    /// The robot or its sensor failed this tick: hold.
+    pub device_fault: bool,
     /// Command accepted this tick (newest), with its arrival time.
     pub command: Option<(&'a Command, u64)>,
     /// The master's liveliness token has gone.
@@ -99,7 +105,9 @@ impl SlaveCore {
         self.was_lost = input.peer_lost;
         let freshness = self.watchdog.check(now);
         let held = *self.target.get_or_insert(input.tool.pose);
-        let follow = freshness.is_fresh() && self.latest.is_some_and(|c| c.flags.follow());
+        let follow = freshness.is_fresh()
+            && !input.device_fault
+            && self.latest.is_some_and(|c| c.flags.follow());
         let mut flags = FeedbackFlags::default();
         let target = match (follow, self.latest) {
             (true, Some(cmd)) => {
@@ -125,6 +133,7 @@ impl SlaveCore {
             matches!(freshness, Freshness::Stale { .. }),
         );
         flags.set(FeedbackFlags::PEER_LOST, input.peer_lost);
+        flags.set(FeedbackFlags::DEVICE_FAULT, input.device_fault);
         SlaveOutput {
             target,
             flags,
@@ -141,9 +150,14 @@ impl SlaveCore {
         }
     }
 
-    /// Speed limit from `from` towards `to`, then the workspace box; returns whether the
-    /// box clamped the target.
+    /// Speed and angular-speed limits from `from` towards `to`, then the workspace box;
+    /// returns whether the box clamped the target.
     fn limit(&self, from: Iso, to: Iso, dt: f64) -> (Iso, bool) {
+        let rotation = limit_rotation(
+            &from.rotation,
+            &to.rotation,
+            self.cfg.max_angular_speed_rad_s * dt,
+        );
         let step = to.position - from.position;
         let max_step = self.cfg.max_speed_m_s * dt;
         let step = if step.norm() > max_step {
@@ -161,7 +175,7 @@ impl SlaveCore {
         (
             Iso {
                 position: clamped,
-                rotation: to.rotation,
+                rotation,
             },
             limited,
         )
@@ -172,3 +186,21 @@ impl SlaveCore {
         (self.watchdog.trips(), self.watchdog.last_trip())
     }
 }
+
+/// Turns `from` towards `to` by at most `max_angle` (rad), about the axis of the relative
+/// rotation `to · from⁻¹` (expressed in the base frame).
+fn limit_rotation(
+    from: &UnitQuaternion<f64>,
+    to: &UnitQuaternion<f64>,
+    max_angle: f64,
+) -> UnitQuaternion<f64> {
+    let delta = to * from.inverse();
+    let angle = delta.angle();
+    if angle <= max_angle {
+        return *to;
+    }
+    UnitQuaternion::from_scaled_axis(delta.scaled_axis() * (max_angle / angle)) * from
+}
+
+#[cfg(test)]
+mod tests;

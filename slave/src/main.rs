@@ -1,12 +1,13 @@
 //! `teleop-slave`: the slave-site process.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use teleop_shared::cli::RunArgs;
 use teleop_shared::msg::Site;
 use teleop_shared::runner::{run_process, start_site};
 use teleop_slave::config::SlaveConfig;
-use teleop_slave::setup;
+use teleop_slave::{hardware, setup};
+use teleop_shared::time::Clock;
 use teleop_slave::site::SlaveSite;
 
 #[derive(Parser)]
@@ -78,15 +79,21 @@ fn main() -> Result<()> {
         }
     };
     let (mut cfg, _) = SlaveConfig::load(&args.config)?;
-    let robot = setup::robot(&args.config, &cfg.robot, &cfg.sensor)?;
-    let compensator = setup::compensator(&args.config, &cfg.compensation)?;
+    // The hardware first: a refused robot kind must not open a session.
+    let built = hardware::build(&args.config, &cfg.robot, &cfg.sensor)?;
+    let compensator = setup::compensator(&args.config, &cfg.compensation, &cfg.sensor)?;
     if let Some(m) = compensator.method() {
         println!("tool compensation: {m} model");
     }
     let started = start_site(Site::Slave, &args, &mut cfg.zenoh, &cfg.keys, &cfg.site)?;
+    let mut robot = built.robot;
+    robot
+        .enable(started.clock.now_ns())
+        .with_context(|| format!("{}: enabling the robot", args.config.display()))?;
     let (s, m) = (&cfg.site, &cfg.mapping);
     let site = SlaveSite::new(robot, started.link, s.rate_hz, s.status_hz, m, &cfg.safety)
-        .with_compensator(compensator, cfg.compensation.contact_threshold_n);
+        .with_compensator(compensator, cfg.compensation.contact_threshold_n)
+        .with_simulated(built.simulated);
     run_process(
         site,
         started.clock,

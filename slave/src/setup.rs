@@ -1,31 +1,41 @@
-//! Building the slave's hardware and compensator from its configuration: the files the
-//! configuration names (a data set's hardware, a model, a calibration) are read here, at
-//! start-up, with errors that name the configuration file, the key and the file.
+//! Building the slave's compensator from its configuration, and the errors of start-up:
+//! the files the configuration names (a data set's hardware, a model, a calibration) are
+//! read at start-up, with errors that name the configuration file, the key and the file.
+//! The robot itself comes from the registry in [`crate::hardware`].
 
 use std::path::{Path, PathBuf};
 
 use nalgebra::UnitQuaternion;
-use teleop_plants::instrumented::InstrumentedRobot;
-use teleop_plants::sensor::{ForceTorqueSensor, FtSensorConfig};
-use teleop_plants::spring_wall::SpringWallRobot;
 
 use crate::compensation::Compensator;
-use crate::config::{CompensationSection, RobotSection, SensorSection};
+use crate::config::{CompensationSection, SensorSection};
 use crate::offline::calibrate_cmd;
-use crate::tool_model::ModelFile;
+use teleop_identify::tool_model::ModelFile;
 
 /// Why the slave's hardware or compensator cannot be built.
 #[derive(Debug, thiserror::Error)]
-#[error("{}: `{key}` = \"{}\": {reason}", config.display(), file.display())]
+#[error("{}: `{key}`{}: {reason}", config.display(), file.as_ref().map(|f| format!(" = \"{}\"", f.display())).unwrap_or_default())]
 pub struct SetupError {
     /// The configuration file.
     pub config: PathBuf,
-    /// The key naming the file.
+    /// The key at fault.
     pub key: &'static str,
-    /// The file it names (as resolved).
-    pub file: PathBuf,
+    /// The file it names (as resolved), when it names one.
+    pub file: Option<PathBuf>,
     /// What is wrong.
     pub reason: String,
+}
+
+impl SetupError {
+    /// The value of `key` in `config` is refused for `reason`.
+    pub fn refused(config: &Path, key: &'static str, reason: String) -> Self {
+        Self {
+            config: config.to_path_buf(),
+            key,
+            file: None,
+            reason,
+        }
+    }
 }
 
 /// Paths in a configuration are relative to its directory.
@@ -38,7 +48,7 @@ fn resolve(config: &Path, p: &Path) -> PathBuf {
 
 /// The file `p` that `key` names, resolved against the configuration, and the error to
 /// give about it.
-fn named<'a>(
+pub(crate) fn named<'a>(
     config: &'a Path,
     key: &'static str,
     p: &Path,
@@ -48,48 +58,33 @@ fn named<'a>(
     let fail = move |reason| SetupError {
         config: config.to_path_buf(),
         key,
-        file: named.clone(),
+        file: Some(named.clone()),
         reason,
     };
     (file, fail)
 }
 
-/// The sensor and tool of a data set's JSON (`truth.sensor`).
-fn hardware(path: &Path) -> Result<FtSensorConfig, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))?;
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
-    let sensor = v
-        .pointer("/truth/sensor")
-        .ok_or("no `truth.sensor` object: not the JSON of a data set with a force sensor")?;
-    serde_json::from_value(sensor.clone()).map_err(|e| format!("truth.sensor: {e}"))
-}
-
-/// The simulated robot with the configured sensor.
-pub fn robot(
+/// The compensator of `[compensation]` for the sensor of `[sensor]`. A base-frame source
+/// (`sensor.kind = "contact"`) reads no tool load and needs no rotation, so a model or a
+/// calibration named for it is refused rather than silently ignored.
+pub fn compensator(
     config: &Path,
-    robot: &RobotSection,
+    c: &CompensationSection,
     sensor: &SensorSection,
-) -> Result<InstrumentedRobot, SetupError> {
-    let arm = match robot {
-        RobotSection::SpringWall(c) => SpringWallRobot::new(c.clone()),
-    };
-    let sensor = match sensor {
-        SensorSection::Contact => None,
-        SensorSection::Simulated { hardware: h, seed } => {
-            let (file, fail) = named(config, "sensor.hardware", h);
-            let mut cfg = hardware(&file).map_err(&fail)?;
-            if let Some(s) = seed {
-                cfg.seed = *s;
-            }
-            let s = ForceTorqueSensor::new(cfg).map_err(|(k, why)| fail(format!("{k}: {why}")))?;
-            Some(s)
+) -> Result<Compensator, SetupError> {
+    if matches!(sensor, SensorSection::Contact) {
+        let key = match (&c.model, &c.calibration) {
+            (Some(_), _) => Some("compensation.model"),
+            (None, Some(_)) => Some("compensation.calibration"),
+            (None, None) => None,
+        };
+        if let Some(key) = key {
+            let why = "`sensor.kind = \"contact\"` reads contact wrenches already in the base \
+                       frame, free of tool load: there is nothing to compensate or rotate \
+                       (use `sensor.kind = \"simulated\"` or a real sensor)";
+            return Err(SetupError::refused(config, key, why.into()));
         }
-    };
-    Ok(InstrumentedRobot::new(arm, sensor))
-}
-
-/// The compensator of `[compensation]`.
-pub fn compensator(config: &Path, c: &CompensationSection) -> Result<Compensator, SetupError> {
+    }
     let r_fs = match &c.calibration {
         Some(p) => {
             let (file, fail) = named(config, "compensation.calibration", p);

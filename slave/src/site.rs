@@ -1,8 +1,21 @@
 //! The slave site: robot, force sensor, link and core glued into one tick.
+//!
+//! Frames: a sensor-frame reading goes through the [`Compensator`] (tool load removed,
+//! rotated into the base frame); a base-frame reading is used as it is. The feedback
+//! always carries a base-frame wrench ([`BaseWrench`]), so nothing is rotated twice.
+//!
+//! A failed read is never replaced by an invented value: when the tool pose or the wrench
+//! cannot be read (a driver error, or a non-finite number), the core holds, the feedback
+//! carries a zero wrench flagged `DEVICE_FAULT` (the master fades instead of rendering
+//! it), and the status raises `device-fault`. Commands from a simulated master are not
+//! applied when `safety.allow_simulated_peer` is false.
 
 use nalgebra::{UnitQuaternion, Vector3};
-use teleop_shared::hw::{ToolPoseActuator, ToolPoseSensor, ToolState, WrenchReading, WrenchSensor};
-use teleop_shared::math::Iso;
+use teleop_shared::hw::{
+    BaseWrench, Lifecycle, SensedWrench, ToolPoseActuator, ToolPoseSensor, ToolState,
+    WrenchSensor,
+};
+use teleop_shared::math::WirePose;
 use teleop_shared::msg::{Command, FaultFlags, Feedback, FeedbackFlags, Site, Wrench};
 use teleop_shared::report::SiteSummary;
 use teleop_shared::runner::{Finish, Tickable};
@@ -22,12 +35,15 @@ pub const CONTACT_N: f64 = 0.1;
 /// What the slave did in its latest tick, for traces and plots.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlaveTrace {
-    /// Tool state read.
+    /// Tool state: read this tick, or the last good one when `device_fault`.
     pub tool: ToolState,
-    /// Raw sensor reading (sensor frame).
-    pub raw: WrenchReading,
-    /// Interaction wrench after compensation (base frame): what the feedback carries.
-    pub wrench: WrenchReading,
+    /// The reading, in the frame it says; `None` when it could not be read.
+    pub raw: Option<SensedWrench>,
+    /// Interaction wrench in the base frame (what the feedback carries); `None` when the
+    /// robot or the sensor could not be read.
+    pub wrench: Option<BaseWrench>,
+    /// The robot or its sensor failed this tick.
+    pub device_fault: bool,
     /// Core output.
     pub output: SlaveOutput,
 }
@@ -42,12 +58,14 @@ pub struct SlaveSite<R, L: SiteLink> {
     contact_n: f64,
     last_ns: Option<u64>,
     device_errors: u64,
+    last_tool: Option<ToolState>,
+    allow_simulated_peer: bool,
     last: Option<SlaveTrace>,
 }
 
 impl<R, L> SlaveSite<R, L>
 where
-    R: ToolPoseSensor + ToolPoseActuator + WrenchSensor,
+    R: ToolPoseSensor + ToolPoseActuator + WrenchSensor + Lifecycle,
     L: SiteLink,
 {
     /// A slave site running at `rate_hz` and publishing status at `status_hz`.
@@ -63,6 +81,7 @@ where
         let core = SlaveCore::new(SlaveCoreConfig {
             motion_scale: mapping.motion_scale,
             max_speed_m_s: mapping.max_speed_m_s,
+            max_angular_speed_rad_s: mapping.max_angular_speed_deg_s.to_radians(),
             workspace_min: Vector3::from(mapping.workspace_min),
             workspace_max: Vector3::from(mapping.workspace_max),
             command_timeout_ns: safety.timeout_ns(),
@@ -83,44 +102,56 @@ where
             contact_n: CONTACT_N,
             last_ns: None,
             device_errors: 0,
+            last_tool: None,
+            allow_simulated_peer: safety.allow_simulated_peer,
             last: None,
         }
     }
 
-    /// The site with `compensator` turning raw readings into interaction wrenches (the
-    /// default only passes the reading on, sensor frame = flange frame), and a force above
-    /// `contact_n` (N) flagged as contact.
+    /// The site with `compensator` turning sensor-frame readings into base-frame
+    /// interaction wrenches (the default only rotates them by the flange orientation: the
+    /// sensor frame is the flange frame, no tool load), and a force above `contact_n` (N)
+    /// flagged as contact. Base-frame readings never go through it.
     pub fn with_compensator(mut self, compensator: Compensator, contact_n: f64) -> Self {
         self.compensator = compensator;
         self.contact_n = contact_n;
         self
     }
 
-    /// The raw reading compensated for the period since the previous tick.
-    fn compensate(&mut self, raw: &WrenchReading, tool: &ToolState, now_ns: u64) -> WrenchReading {
+    /// Announces in the status whether this site's robot is simulated.
+    pub fn with_simulated(mut self, simulated: bool) -> Self {
+        self.io = self.io.with_simulated(simulated);
+        self
+    }
+
+    /// The reading as a base-frame interaction wrench: a sensor-frame one compensated for
+    /// the period since the previous tick, a base-frame one as it is.
+    fn to_base(&mut self, raw: &SensedWrench, tool: &ToolState, now_ns: u64) -> BaseWrench {
         let dt = self
             .last_ns
             .map_or(self.dt, |t| now_ns.saturating_sub(t) as f64 * 1e-9);
         self.last_ns = Some(now_ns);
-        self.compensator.step(raw, &tool.pose, dt).interaction
+        match raw {
+            SensedWrench::Sensor(w) => self.compensator.step(w, &tool.pose, dt).interaction,
+            SensedWrench::Base(w) => *w,
+        }
     }
 
-    fn read_robot(&mut self, now_ns: u64) -> (ToolState, WrenchReading) {
-        let tool = self.robot.read_tool(now_ns).unwrap_or_else(|_| {
-            self.device_errors += 1;
-            self.last.map(|t| t.tool).unwrap_or(ToolState {
-                pose: Iso::identity(),
-                linear_velocity: Vector3::zeros(),
-            })
+    /// The tool and the reading, each `None` (and counted) when the driver failed or
+    /// returned a non-finite number.
+    fn read_robot(&mut self, now_ns: u64) -> (Option<ToolState>, Option<SensedWrench>) {
+        let tool = self.robot.read_tool(now_ns).ok().filter(|t| {
+            t.pose.is_finite() && t.linear_velocity.iter().all(|v| v.is_finite())
         });
-        let wrench = self.robot.read_wrench(now_ns).unwrap_or_else(|_| {
-            self.device_errors += 1;
-            WrenchReading {
-                force: Vector3::zeros(),
-                torque: Vector3::zeros(),
-            }
-        });
-        (tool, wrench)
+        let raw = self.robot.read_wrench(now_ns).ok().filter(SensedWrench::is_finite);
+        self.device_errors += u64::from(tool.is_none()) + u64::from(raw.is_none());
+        (tool, raw)
+    }
+
+    /// Whether the peer's samples are refused: it announces simulated hardware (or has not
+    /// said yet) and this site does not allow a simulated peer.
+    fn peer_refused(&self) -> bool {
+        !self.allow_simulated_peer && self.io.peer_status().is_none_or(|s| s.simulated)
     }
 
     /// One control period at `now_ns` (for the deadline `deadline_ns`).
@@ -129,10 +160,22 @@ where
         let cmd = self.io.drain_control::<Command>();
         self.io.drain_status();
         let presence = self.io.presence();
-        let (tool, raw) = self.read_robot(now_ns);
-        let wrench = self.compensate(&raw, &tool, now_ns);
+        let (read_tool, raw) = self.read_robot(now_ns);
+        if read_tool.is_some() {
+            self.last_tool = read_tool;
+        }
+        // Until the robot was read once there is no pose to hold: do nothing.
+        let Some(tool) = self.last_tool else {
+            return self.end_tick(now_ns);
+        };
+        let wrench = match (read_tool, raw) {
+            (Some(t), Some(r)) => Some(self.to_base(&r, &t, now_ns)),
+            _ => None,
+        };
+        let cmd = cmd.filter(|_| !self.peer_refused());
         let input = SlaveInput {
             tool: &tool,
+            device_fault: wrench.is_none(),
             command: cmd.as_ref().map(|r| (&r.msg, r.received_ns)),
             peer_lost: presence == Presence::Lost,
             now_ns,
@@ -141,26 +184,44 @@ where
         if self.robot.command_tool(out.target, now_ns).is_err() {
             self.device_errors += 1;
         }
-        out.flags
-            .set(FeedbackFlags::CONTACT, wrench.force.norm() > self.contact_n);
+        let contact = wrench.is_some_and(|w| w.force.norm() > self.contact_n);
+        out.flags.set(FeedbackFlags::CONTACT, contact);
         if presence != Presence::Unknown {
-            self.io.send_control(now_ns, |header, echo| Feedback {
-                header,
-                echo,
-                wrench: Wrench {
-                    force: wrench.force.into(),
-                    torque: wrench.torque.into(),
-                },
-                pose: tool.pose.to_wire(),
-                flags: out.flags,
-            });
+            self.publish_feedback(now_ns, wrench, &tool, out.flags);
         }
         self.last = Some(SlaveTrace {
             tool,
             raw,
             wrench,
+            device_fault: wrench.is_none(),
             output: out,
         });
+        self.end_tick(now_ns);
+    }
+
+    /// Publishes the feedback: the base-frame wrench, or zero with the fault flag (set by
+    /// the core) when there is no valid one.
+    fn publish_feedback(
+        &mut self,
+        now_ns: u64,
+        wrench: Option<BaseWrench>,
+        tool: &ToolState,
+        flags: FeedbackFlags,
+    ) {
+        let w = wrench.unwrap_or_else(BaseWrench::zero);
+        self.io.send_control(now_ns, |header, echo| Feedback {
+            header,
+            echo,
+            wrench: Wrench {
+                force: w.force.into(),
+                torque: w.torque.into(),
+            },
+            pose: tool.pose.to_wire(),
+            flags,
+        });
+    }
+
+    fn end_tick(&mut self, now_ns: u64) {
         let snap = self.snapshot();
         self.io.maybe_send_status(now_ns, &snap);
     }
@@ -176,8 +237,15 @@ where
                 FaultFlags::WAITING_FOR_PEER,
                 t.output.freshness == Freshness::NeverSeen,
             );
+            faults.set(FaultFlags::DEVICE_FAULT, t.device_fault);
+        } else {
+            faults.set(FaultFlags::DEVICE_FAULT, self.last_tool.is_none() && self.device_errors > 0);
         }
-        let force_n = self.last.map_or(0.0, |t| t.wrench.force.norm());
+        faults.set(FaultFlags::SIMULATED_PEER_REFUSED, self.peer_refused());
+        let force_n = self
+            .last
+            .and_then(|t| t.wrench)
+            .map_or(0.0, |w| w.force.norm());
         SafetySnapshot::new(faults, presence, self.core.trips(), force_n)
     }
 
@@ -197,8 +265,10 @@ where
         self.io.summary(now_ns, &snap, self.device_errors)
     }
 
-    /// Closes the link and returns the end-of-run summary at `now_ns`.
+    /// Stops the robot where it is, closes the link and returns the end-of-run summary at
+    /// `now_ns`.
     pub fn finish(&mut self, now_ns: u64) -> SiteSummary {
+        self.robot.estop(now_ns);
         let snap = self.snapshot();
         self.io.finish(now_ns, &snap, self.device_errors)
     }
@@ -206,20 +276,26 @@ where
 
 impl<R, L> Tickable for SlaveSite<R, L>
 where
-    R: ToolPoseSensor + ToolPoseActuator + WrenchSensor + Send + 'static,
+    R: ToolPoseSensor + ToolPoseActuator + WrenchSensor + Lifecycle + Send + 'static,
     L: SiteLink + 'static,
 {
+    type Report = teleop_shared::report::SiteReport;
+
     fn tick(&mut self, now_ns: u64, deadline_ns: u64) {
         self.step(now_ns, deadline_ns);
     }
 
-    fn report_line(&mut self, now_ns: u64) -> String {
+    fn report(&self, now_ns: u64) -> teleop_shared::report::SiteReport {
         let snap = self.snapshot();
-        self.io.report_line(now_ns, &snap)
+        self.io.report(now_ns, &snap)
     }
 }
 
-impl<R: ToolPoseSensor + ToolPoseActuator + WrenchSensor, L: SiteLink> Finish for SlaveSite<R, L> {
+impl<R, L> Finish for SlaveSite<R, L>
+where
+    R: ToolPoseSensor + ToolPoseActuator + WrenchSensor + Lifecycle,
+    L: SiteLink,
+{
     fn finish(&mut self, now_ns: u64) -> SiteSummary {
         SlaveSite::finish(self, now_ns)
     }

@@ -6,12 +6,12 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use teleop_identify::tool_model::ModelFile;
 use teleop_sim::dataset::{self, Kind, Options, Part};
 use teleop_sim::scenario::Scenario;
 use teleop_sim::session;
 use teleop_slave::offline::data::DataTable;
-use teleop_slave::offline::methods::{self, Method, Settings};
-use teleop_slave::tool_model::ModelFile;
+use teleop_slave::offline::methods::{self, Method, Settings, Trained};
 use teleop_tests::{bin, free_port, read_summary, scratch};
 
 /// A dynamic-motion data set (seed 003's 1.2 kg tool) and the models trained on it.
@@ -25,7 +25,9 @@ fn models(dir: &Path) -> PathBuf {
     dataset::generate(Kind::DynamicMotion, &opts, &data).unwrap();
     let table = DataTable::load(&data).unwrap();
     for m in [Method::Ls, Method::Inertial] {
-        let model = methods::train(m, &table, &Settings::default()).unwrap();
+        let Trained::Tool(model) = methods::train(m, &table, &Settings::default()).unwrap() else {
+            panic!("{} trains a tool model", m.name())
+        };
         let path = dir.join(format!("{}.json", m.name()));
         ModelFile::new(model, &data, table.rows())
             .save(&path)

@@ -1,5 +1,5 @@
-//! Seed 000 eq. 6 network (`teleop_slave::identify::ann`) against the eq. 4 curve fit
-//! (`teleop_slave::identify::cf`) on the simulator's free-motion data set: the network,
+//! Seed 000 eq. 6 network (`teleop_identify::ann`) against the eq. 4 curve fit
+//! (`teleop_identify::cf`) on the simulator's free-motion data set: the network,
 //! which is not tied to eq. 4's form, has the lower testing mean RMSE (eq. 10).
 //!
 //! It needs enough data: with 3000 samples per part the testing trajectory reaches poses
@@ -10,10 +10,10 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use teleop_identify::ann;
+use teleop_identify::cf::{self, CfOptions};
+use teleop_identify::metrics;
 use teleop_sim::dataset::{self, Kind, Options, Part};
-use teleop_slave::identify::ann;
-use teleop_slave::identify::cf::{self, CfOptions};
-use teleop_slave::identify::metrics;
 use teleop_slave::offline::data::DataTable;
 use teleop_slave::offline::samples;
 use teleop_tests::scratch;

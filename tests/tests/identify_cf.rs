@@ -1,14 +1,14 @@
-//! Seed 000 eq. 4 curve fitting (`teleop_slave::identify::cf`) on the simulator's
+//! Seed 000 eq. 4 curve fitting (`teleop_identify::cf`) on the simulator's
 //! free-motion data set: it finds the true mass and installation deviation, and its testing
 //! error stays well above the sensor noise, because the recording holds effects eq. 4
 //! cannot represent (a tilted installation and an orientation-dependent disturbance).
 
 use std::path::Path;
 
+use teleop_identify::cf::{self, CfError, CfOptions, Eq4Params};
+use teleop_identify::metrics::{self, AxisRmse};
+use teleop_identify::pairs::PairFault;
 use teleop_sim::dataset::{self, Kind, Options, Part};
-use teleop_slave::identify::cf::{self, CfError, CfOptions, Eq4Params};
-use teleop_slave::identify::metrics::{self, AxisRmse};
-use teleop_slave::identify::pairs::PairFault;
 use teleop_slave::offline::data::DataTable;
 use teleop_slave::offline::samples;
 use teleop_tests::scratch;

@@ -1,5 +1,5 @@
-//! Seed 003's model-free network (`teleop_slave::identify::dnn`) against its model-based
-//! baseline (`teleop_slave::identify::inertial`, Khalil–Gautier least squares) on the
+//! Seed 003's model-free network (`teleop_identify::dnn`) against its model-based
+//! baseline (`teleop_identify::inertial`, Khalil–Gautier least squares) on the
 //! simulator's dynamic-motion data set, both trained on the training recording and scored on
 //! the testing recording in seed 003 Table I form (mean, std and max of the Euclidean force
 //! and torque errors).
@@ -11,11 +11,11 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use teleop_identify::dnn::{self, DnnConfig};
+use teleop_identify::inertial::{self, InertialConfig, MotionSample};
+use teleop_identify::ls::{self, LsConfig, StaticSample};
+use teleop_identify::metrics::{self, WrenchErrors};
 use teleop_sim::dataset::{self, Kind, Options, Part};
-use teleop_slave::identify::dnn::{self, DnnConfig};
-use teleop_slave::identify::inertial::{self, InertialConfig, MotionSample};
-use teleop_slave::identify::ls::{self, LsConfig, StaticSample};
-use teleop_slave::identify::metrics::{self, WrenchErrors};
 use teleop_slave::offline::data::DataTable;
 use teleop_slave::offline::samples;
 use teleop_tests::scratch;

@@ -5,9 +5,9 @@
 use std::path::Path;
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use teleop_identify::inertial::{self, InertialConfig, MotionSample};
+use teleop_identify::ls::{self, LsConfig, StaticSample};
 use teleop_sim::dataset::{self, Kind, Options, Part};
-use teleop_slave::identify::inertial::{self, InertialConfig, MotionSample};
-use teleop_slave::identify::ls::{self, LsConfig, StaticSample};
 use teleop_slave::offline::data::DataTable;
 use teleop_slave::offline::samples;
 use teleop_tests::scratch;

@@ -1,4 +1,4 @@
-//! Seed 002 §3.2 NARX network (`teleop_slave::identify::narx`) on the simulator's
+//! Seed 002 §3.2 NARX network (`teleop_identify::narx`) on the simulator's
 //! needle-insertion data set: trained on the training recording (its cycles split about
 //! 65 / 20 / 15 into training, validation and a held-out part, as seed 002's 5672 / 1745 /
 //! 1308 samples), evaluated closed loop on the held-out cycles and on the unseen testing
@@ -23,8 +23,8 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use teleop_identify::narx::{self, Cycle, NarxConfig, NarxMetrics, NarxModel, NarxWeights};
 use teleop_sim::dataset::{self, Kind, Options, Part};
-use teleop_slave::identify::narx::{self, Cycle, NarxConfig, NarxMetrics, NarxModel, NarxWeights};
 use teleop_slave::offline::data::DataTable;
 use teleop_slave::offline::samples;
 use teleop_tests::scratch;

@@ -22,6 +22,16 @@ pub struct SafetySection {
     /// A sample whose estimated age on arrival exceeds this is dropped as stale (ms).
     #[serde(default = "d_timeout")]
     pub max_sample_age_ms: f64,
+    /// Whether samples from a peer that announces simulated hardware in its status are
+    /// applied. Set it to false on a site that drives a patient: a simulated master
+    /// (or slave) is then refused, and nothing from the peer is applied until its status
+    /// says it drives real hardware.
+    #[serde(default = "d_allow_sim")]
+    pub allow_simulated_peer: bool,
+}
+
+fn d_allow_sim() -> bool {
+    true
 }
 
 impl Default for SafetySection {
@@ -29,6 +39,7 @@ impl Default for SafetySection {
         Self {
             input_timeout_ms: d_timeout(),
             max_sample_age_ms: d_timeout(),
+            allow_simulated_peer: d_allow_sim(),
         }
     }
 }

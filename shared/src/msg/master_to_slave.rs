@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{first_non_finite, Echo, Header, Pose, Twist};
+use super::{first_non_finite, first_non_unit, Echo, Header, Pose, Twist};
 
 /// Command flags (bit set).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -15,6 +15,9 @@ impl CommandFlags {
     pub const OPERATOR_PRESENT: u8 = 1 << 1;
     /// The master's feedback watchdog has tripped (it renders no force).
     pub const FEEDBACK_STALE: u8 = 1 << 2;
+    /// The master's haptic device failed this period: the pose is the last one read and
+    /// the command is not engaged.
+    pub const DEVICE_FAULT: u8 = 1 << 3;
 
     /// Builds the flags from booleans.
     pub fn new(engaged: bool, operator_present: bool, feedback_stale: bool) -> Self {
@@ -55,6 +58,11 @@ pub struct Command {
 }
 
 impl Command {
+    /// Name and norm of the quaternion (`pose.orientation`) if it is not of unit norm.
+    pub fn non_unit_quaternion(&self) -> Option<(&'static str, f64)> {
+        first_non_unit([("pose.orientation", &self.pose.orientation)])
+    }
+
     /// Name of the first non-finite field, if any.
     pub fn non_finite_field(&self) -> Option<&'static str> {
         first_non_finite([

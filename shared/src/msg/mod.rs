@@ -10,7 +10,7 @@ pub mod master_to_slave;
 pub mod slave_to_master;
 pub mod status;
 
-pub use codec::{decode, encode, WireMessage, WIRE_VERSION};
+pub use codec::{decode, encode, precheck, WireMessage, WIRE_VERSION};
 pub use master_to_slave::{Command, CommandFlags};
 pub use slave_to_master::{Feedback, FeedbackFlags};
 pub use status::{FaultFlags, LinkReport, LoopReport, Site, SiteStatus};
@@ -73,6 +73,17 @@ pub struct Wrench {
     pub force: [f64; 3],
     /// Torque (N·m).
     pub torque: [f64; 3],
+}
+
+/// Returns the name and norm of the first quaternion among named ones whose norm differs
+/// from 1 by more than [`codec::UNIT_TOLERANCE`] (a zero quaternion included).
+pub(crate) fn first_non_unit<'a>(
+    fields: impl IntoIterator<Item = (&'static str, &'a [f64; 4])>,
+) -> Option<(&'static str, f64)> {
+    fields
+        .into_iter()
+        .map(|(name, q)| (name, q.iter().map(|v| v * v).sum::<f64>().sqrt()))
+        .find(|(_, norm)| norm.is_nan() || (norm - 1.0).abs() > codec::UNIT_TOLERANCE)
 }
 
 /// Returns the name of the first non-finite value among named groups of numbers.

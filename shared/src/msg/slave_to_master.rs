@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{first_non_finite, Echo, Header, Pose, Wrench};
+use super::{first_non_finite, first_non_unit, Echo, Header, Pose, Wrench};
 
 /// Feedback status flags (bit set).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -21,6 +21,9 @@ impl FeedbackFlags {
     pub const WORKSPACE_LIMIT: u16 = 1 << 4;
     /// The slave is in contact with its environment.
     pub const CONTACT: u16 = 1 << 5;
+    /// The slave's robot or force sensor failed this period: the wrench carries no
+    /// measurement (it is zero) and the master must not render it; the slave holds.
+    pub const DEVICE_FAULT: u16 = 1 << 6;
 
     /// Whether a flag is set.
     pub fn has(self, flag: u16) -> bool {
@@ -44,7 +47,9 @@ pub struct Feedback {
     pub header: Header,
     /// Echo of the latest command the slave has received and applied.
     pub echo: Option<Echo>,
-    /// Interaction wrench at the tool, compensated, in the slave base frame.
+    /// Interaction wrench at the tool, compensated, in the slave robot's base frame
+    /// (force in N, torque in N·m about the sensor origin); zero with
+    /// [`FeedbackFlags::DEVICE_FAULT`] when the sensor could not be read.
     pub wrench: Wrench,
     /// Measured slave tool pose in the slave base frame.
     pub pose: Pose,
@@ -53,6 +58,11 @@ pub struct Feedback {
 }
 
 impl Feedback {
+    /// Name and norm of the quaternion (`pose.orientation`) if it is not of unit norm.
+    pub fn non_unit_quaternion(&self) -> Option<(&'static str, f64)> {
+        first_non_unit([("pose.orientation", &self.pose.orientation)])
+    }
+
     /// Name of the first non-finite field, if any.
     pub fn non_finite_field(&self) -> Option<&'static str> {
         first_non_finite([

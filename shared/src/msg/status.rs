@@ -39,6 +39,15 @@ impl FaultFlags {
     pub const OVERRUN: u32 = 1 << 4;
     /// The other site has never been seen.
     pub const WAITING_FOR_PEER: u32 = 1 << 5;
+    /// A device of this site (robot, sensor, haptic device) failed: the site is safe
+    /// (slave holds, master fades) until it reads again.
+    pub const DEVICE_FAULT: u32 = 1 << 6;
+    /// The other site drives simulated hardware and `safety.allow_simulated_peer` is
+    /// false: its samples are not applied.
+    pub const SIMULATED_PEER_REFUSED: u32 = 1 << 7;
+    /// An incoming control sample jumped outside the sequence window within the last
+    /// second (forged, or the other site restarted): it was counted and not applied.
+    pub const SEQUENCE_JUMP: u32 = 1 << 8;
 
     /// Whether a flag is set.
     pub fn has(self, flag: u32) -> bool {
@@ -63,6 +72,9 @@ impl FaultFlags {
             (Self::FORCE_SATURATED, "force-saturated"),
             (Self::OVERRUN, "overrun"),
             (Self::WAITING_FOR_PEER, "waiting-for-peer"),
+            (Self::DEVICE_FAULT, "device-fault"),
+            (Self::SIMULATED_PEER_REFUSED, "simulated-peer-refused"),
+            (Self::SEQUENCE_JUMP, "sequence-jump"),
         ]
         .into_iter()
         .filter(|(f, _)| self.has(*f))
@@ -107,10 +119,19 @@ pub struct LinkReport {
     pub duplicates: u64,
     /// Samples older than the maximum age (dropped).
     pub stale: u64,
-    /// Malformed, wrong-version or non-finite payloads (dropped).
+    /// Payloads refused by the transport's envelope check or by the decoder (malformed,
+    /// wrong version or kind, bad CRC, non-finite, non-unit quaternion; dropped).
     pub rejected: u64,
     /// Samples dropped because the receive queue was full.
     pub overflow: u64,
+    /// Samples whose sequence number jumped outside the window around the stream's
+    /// (dropped, not counted as loss).
+    pub jumps: u64,
+    /// Times the stream was re-anchored on a consistent run of out-of-window samples
+    /// (a peer that restarted its sequence).
+    pub resyncs: u64,
+    /// Ticks whose drain stopped at the per-tick limit, leaving samples for the next.
+    pub drain_capped: u64,
     /// Median round trip, send to echo received (µs), if measured.
     pub rtt_p50_us: Option<f64>,
     /// 99th percentile round trip (µs).
@@ -150,6 +171,8 @@ pub struct SiteStatus {
     pub trips: u64,
     /// Norm of the force rendered (master) or measured (slave), N.
     pub force_n: f64,
+    /// This site drives simulated hardware.
+    pub simulated: bool,
 }
 
 impl SiteStatus {

@@ -14,6 +14,9 @@ pub enum Verdict {
     Duplicate,
     /// Older than the maximum age: drop it.
     Stale,
+    /// Sequence number outside the window around the stream's (forged or corrupted, or a
+    /// restarted peer not yet resynchronised): drop it.
+    Jump,
 }
 
 /// Outcome of accepting a sample, for the caller's bookkeeping.
@@ -47,6 +50,8 @@ pub struct LinkMonitor {
     stale: u64,
     rejected: u64,
     overflow: u64,
+    drain_capped: u64,
+    last_jump_ns: Option<u64>,
     last_echo: Option<Echo>,
     measured_seq: Option<u64>,
 }
@@ -71,6 +76,8 @@ impl LinkMonitor {
             stale: 0,
             rejected: 0,
             overflow: 0,
+            drain_capped: 0,
+            last_jump_ns: None,
             last_echo: None,
             measured_seq: None,
         }
@@ -89,19 +96,39 @@ impl LinkMonitor {
         self.rejected += 1;
     }
 
+    /// Counts `n` payloads the transport refused before queueing them (as rejected).
+    pub fn note_refused(&mut self, n: u64) {
+        self.rejected += n;
+    }
+
+    /// Counts a tick whose drain stopped at the per-tick limit.
+    pub fn note_drain_capped(&mut self) {
+        self.drain_capped += 1;
+    }
+
     /// Counts samples the receive queue had to drop.
     pub fn note_overflow(&mut self, n: u64) {
         self.overflow += n;
     }
 
-    /// Records the delay from a Zenoh HLC timestamp to arrival.
+    /// Records the delay from a Zenoh HLC timestamp to arrival (call it for accepted
+    /// samples only, so that garbage does not shape the statistic).
     pub fn note_hlc(&mut self, hlc_ns: u64, received_ns: u64) {
         self.hlc_delay.record(received_ns.saturating_sub(hlc_ns));
     }
 
-    /// Accounts for a decoded control sample received at `received_ns` (our clock).
+    /// Accounts for a decoded control sample received at `received_ns` (our clock). A
+    /// sample that jumps outside the sequence window is dropped before anything else: its
+    /// echo is not used.
     pub fn accept(&mut self, header: &Header, echo: Option<&Echo>, received_ns: u64) -> Accepted {
         let arrival = self.seq.observe(header.seq);
+        if arrival == Arrival::Jump {
+            self.last_jump_ns = Some(received_ns);
+            return Accepted {
+                verdict: Verdict::Jump,
+                age_ns: None,
+            };
+        }
         if let Some(e) = echo {
             self.take_echo(e, header, received_ns);
         }
@@ -109,8 +136,9 @@ impl LinkMonitor {
             .offset
             .estimate()
             .map(|off| received_ns as i64 - (header.sent_ns as i64 - off));
+        let new = matches!(arrival, Arrival::New { .. } | Arrival::Resync);
         let verdict = match arrival {
-            Arrival::New { .. } => {
+            Arrival::New { .. } | Arrival::Resync => {
                 if age_ns.is_some_and(|a| a > self.max_age_ns as i64) {
                     self.stale += 1;
                     Verdict::Stale
@@ -123,11 +151,12 @@ impl LinkMonitor {
             }
             Arrival::Late | Arrival::TooOld => Verdict::OutOfOrder,
             Arrival::Duplicate => Verdict::Duplicate,
+            Arrival::Jump => Verdict::Jump,
         };
         if verdict == Verdict::Apply {
             self.received += 1;
         }
-        if matches!(arrival, Arrival::New { .. }) {
+        if new {
             self.last_echo = Some(Echo {
                 seq: header.seq,
                 sent_ns: header.sent_ns,
@@ -185,6 +214,11 @@ impl LinkMonitor {
         })
     }
 
+    /// When (our clock, ns) the latest sample outside the sequence window arrived.
+    pub fn last_jump_ns(&self) -> Option<u64> {
+        self.last_jump_ns
+    }
+
     /// Estimated clock offset, theirs minus ours (ns).
     pub fn clock_offset_ns(&self) -> Option<i64> {
         self.offset.estimate()
@@ -207,6 +241,9 @@ impl LinkMonitor {
             stale: self.stale,
             rejected: self.rejected,
             overflow: self.overflow,
+            jumps: self.seq.jumps(),
+            resyncs: self.seq.resyncs(),
+            drain_capped: self.drain_capped,
             rtt_p50_us: self.rtt.quantile_us(0.5),
             rtt_p99_us: self.rtt.quantile_us(0.99),
             rtt_net_p50_us: self.rtt_net.quantile_us(0.5),
@@ -297,5 +334,42 @@ mod tests {
         let r = m.report();
         assert_eq!((r.reordered, r.duplicates, r.stale), (1, 1, 1));
         assert_eq!(r.received, 2);
+    }
+
+    #[test]
+    fn far_future_sample_is_not_applied_and_the_stream_goes_on() {
+        let mut m = LinkMonitor::new(u64::MAX);
+        for seq in 1..=5u64 {
+            assert_eq!(m.accept(&hdr(seq, 0), None, seq).verdict, Verdict::Apply);
+        }
+        assert_eq!(m.last_jump_ns(), None);
+        let forged = m.accept(&hdr(1 << 62, 0), None, 77);
+        assert_eq!(forged.verdict, Verdict::Jump);
+        assert_eq!(m.last_jump_ns(), Some(77));
+        assert_eq!(m.echo().unwrap().seq, 5, "the echo ignores the jump");
+        for seq in 6..=10u64 {
+            let a = m.accept(&hdr(seq, 0), None, 100 + seq);
+            assert_eq!(a.verdict, Verdict::Apply, "real sample {seq}");
+        }
+        assert_eq!(m.last_jump_ns(), Some(77), "reading it consumes nothing");
+        let r = m.report();
+        assert_eq!((r.received, r.jumps, r.resyncs, r.lost), (10, 1, 0, 0));
+        assert_eq!(r.reordered, 0);
+    }
+
+    #[test]
+    fn restarted_peer_is_followed_after_a_run() {
+        let mut m = LinkMonitor::new(u64::MAX);
+        for seq in 1..=3000u64 {
+            m.accept(&hdr(seq, 0), None, seq);
+        }
+        let verdicts: Vec<Verdict> = (1..=10u64)
+            .map(|seq| m.accept(&hdr(seq, 0), None, 5000 + seq).verdict)
+            .collect();
+        assert_eq!(&verdicts[..7], &[Verdict::Jump; 7]);
+        assert_eq!(&verdicts[7..], &[Verdict::Apply; 3]);
+        assert_eq!(m.echo().unwrap().seq, 10);
+        let r = m.report();
+        assert_eq!((r.jumps, r.resyncs, r.received), (7, 1, 3003));
     }
 }

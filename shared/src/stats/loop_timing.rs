@@ -10,6 +10,7 @@ pub struct LoopMonitor {
     late: Histogram,
     ticks: u64,
     overruns: u64,
+    last_overrun_ns: Option<u64>,
     first_ns: Option<u64>,
     last_ns: u64,
 }
@@ -22,6 +23,7 @@ impl LoopMonitor {
             late: Histogram::new(),
             ticks: 0,
             overruns: 0,
+            last_overrun_ns: None,
             first_ns: None,
             last_ns: 0,
         }
@@ -33,6 +35,7 @@ impl LoopMonitor {
         self.late.record(late);
         if late > self.period_ns {
             self.overruns += 1;
+            self.last_overrun_ns = Some(now_ns);
         }
         self.ticks += 1;
         self.first_ns.get_or_insert(now_ns);
@@ -42,6 +45,11 @@ impl LoopMonitor {
     /// Ticks that started more than a period late.
     pub fn overruns(&self) -> u64 {
         self.overruns
+    }
+
+    /// Start time of the latest tick that started more than a period late, if any.
+    pub fn last_overrun_ns(&self) -> Option<u64> {
+        self.last_overrun_ns
     }
 
     /// The loop's figures so far.
@@ -80,5 +88,6 @@ mod tests {
         assert!((r.late_p50_us - 20.0).abs() < 1.0);
         assert!((r.late_max_us - 2500.0).abs() < 1e-9);
         assert_eq!(r.overruns, 1);
+        assert_eq!(m.last_overrun_ns(), Some(500 * 1_000_000 + 2_500_000));
     }
 }

@@ -2,9 +2,11 @@
 //!
 //! The control stream is published `express` (never batched) at `RealTime` priority with
 //! congestion control `Drop` (a late control sample is worth less than the next one). The
-//! status stream uses `InteractiveLow`. Subscribers copy each payload into a bounded queue,
-//! stamped with the site's clock on arrival; the loop drains it without blocking. Each site
-//! declares a liveliness token and watches the other's.
+//! status stream uses `InteractiveLow`. Subscribers stamp each payload with the site's
+//! clock on arrival, run the codec's envelope check ([`Gate`]: length, magic, version,
+//! the kind this site expects, CRC) and copy only what passes into a bounded queue, which
+//! the loop drains without blocking. Each site declares a liveliness token and watches the
+//! other's.
 
 use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};
@@ -17,13 +19,12 @@ use zenoh::qos::{CongestionControl, Priority};
 use zenoh::sample::{Sample, SampleKind};
 use zenoh::{Session, Wait};
 
-use super::{Datagram, Presence, SiteLink, Stream};
+use super::{Datagram, Gate, Presence, Refusals, RxKinds, SiteLink, Stream};
 use crate::config::{ResolvedKeys, ZenohSection};
 use crate::error::TransportError;
 use crate::time::Clock;
 
-/// Capacity of each receive queue (a second of samples at 1 kHz).
-pub const QUEUE_LEN: usize = 1024;
+pub use super::QUEUE_LEN;
 
 const UNKNOWN: u8 = 0;
 const ALIVE: u8 = 1;
@@ -37,6 +38,8 @@ pub struct ZenohLink {
     status_pub: Publisher<'static>,
     control_rx: Receiver<Datagram>,
     status_rx: Receiver<Datagram>,
+    control_gate: Arc<Gate>,
+    status_gate: Arc<Gate>,
     overflow: Arc<AtomicU64>,
     presence: Arc<AtomicU8>,
     close_timeout: Duration,
@@ -52,19 +55,25 @@ fn declare_err(what: &'static str, key: &str, e: impl std::fmt::Display) -> Tran
     }
 }
 
-/// Callback that stamps a sample on arrival and queues it.
+/// Callback that stamps a sample on arrival, refuses it when its envelope does not pass
+/// the gate, and queues it otherwise.
 fn enqueue(
     clock: Arc<dyn Clock>,
     tx: SyncSender<Datagram>,
+    gate: Arc<Gate>,
     overflow: Arc<AtomicU64>,
 ) -> impl Fn(Sample) + Send + Sync + 'static {
     move |sample: Sample| {
         let received_ns = clock.now_ns();
+        let bytes = sample.payload().to_bytes();
+        if !gate.admit(&bytes) {
+            return;
+        }
         let hlc_ns = sample
             .timestamp()
             .map(|t| t.get_time().to_duration().as_nanos() as u64);
         let d = Datagram {
-            payload: sample.payload().to_bytes().into_owned(),
+            payload: bytes.into_owned(),
             received_ns,
             hlc_ns,
         };
@@ -75,12 +84,16 @@ fn enqueue(
 }
 
 impl ZenohLink {
-    /// Opens the session and declares everything the site needs.
+    /// Opens the session and declares everything the site needs; the receive queues admit
+    /// only envelopes of the kinds in `kinds` (a [`Site`](crate::msg::Site) gives the kinds
+    /// it receives, [`RxKinds::for_site`]).
     pub fn open(
         cfg: &ZenohSection,
         keys: &ResolvedKeys,
+        kinds: impl Into<RxKinds>,
         clock: Arc<dyn Clock>,
     ) -> Result<Self, TransportError> {
+        let kinds: RxKinds = kinds.into();
         let session =
             zenoh::open(cfg.to_zenoh_config()?)
                 .wait()
@@ -103,18 +116,22 @@ impl ZenohLink {
         let status_pub = publisher(&keys.tx_status, Priority::InteractiveLow, false)?;
         let overflow = Arc::new(AtomicU64::new(0));
         let mut subscribers = Vec::new();
-        let mut subscribe = |key: &str| {
+        let (control_gate, status_gate) = (
+            Arc::new(Gate::new(kinds.control)),
+            Arc::new(Gate::new(kinds.status)),
+        );
+        let mut subscribe = |key: &str, gate: &Arc<Gate>| {
             let (tx, rx) = sync_channel(QUEUE_LEN);
             let sub = session
                 .declare_subscriber(key.to_string())
-                .callback(enqueue(clock.clone(), tx, overflow.clone()))
+                .callback(enqueue(clock.clone(), tx, gate.clone(), overflow.clone()))
                 .wait()
                 .map_err(|e| declare_err("subscriber", key, e))?;
             subscribers.push(sub);
             Ok::<_, TransportError>(rx)
         };
-        let control_rx = subscribe(&keys.rx_control)?;
-        let status_rx = subscribe(&keys.rx_status)?;
+        let control_rx = subscribe(&keys.rx_control, &control_gate)?;
+        let status_rx = subscribe(&keys.rx_status, &status_gate)?;
         let presence = Arc::new(AtomicU8::new(UNKNOWN));
         let p = presence.clone();
         let watcher = session
@@ -144,6 +161,8 @@ impl ZenohLink {
             status_pub,
             control_rx,
             status_rx,
+            control_gate,
+            status_gate,
             overflow,
             presence,
             close_timeout: Duration::from_millis(cfg.close_timeout_ms),
@@ -206,6 +225,13 @@ impl SiteLink for ZenohLink {
 
     fn take_overflow(&mut self) -> u64 {
         self.overflow.swap(0, Ordering::Relaxed)
+    }
+
+    fn take_refused(&mut self, stream: Stream) -> Refusals {
+        match stream {
+            Stream::Control => self.control_gate.take(),
+            Stream::Status => self.status_gate.take(),
+        }
     }
 
     fn shutdown(&mut self) -> Option<bool> {

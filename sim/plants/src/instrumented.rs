@@ -7,10 +7,10 @@
 //! flange origin. Rotations of the spring-wall robot are instantaneous, so the sensor sees
 //! no angular velocity or acceleration; the linear acceleration is the robot's own.
 
-use teleop_shared::hw::{
-    DeviceError, ToolPoseActuator, ToolPoseSensor, ToolState, WrenchReading, WrenchSensor,
+use teleop_hw::{
+    DeviceError, DeviceState, Iso, Lifecycle, SensedWrench, ToolPoseActuator, ToolPoseSensor,
+    ToolState, WrenchSensor,
 };
-use teleop_shared::math::Iso;
 
 use crate::sensor::{ForceTorqueSensor, ReadingInputs};
 use crate::spring_wall::SpringWallRobot;
@@ -65,13 +65,25 @@ impl ToolPoseActuator for InstrumentedRobot {
 }
 
 impl WrenchSensor for InstrumentedRobot {
-    fn read_wrench(&mut self, now_ns: u64) -> Result<WrenchReading, DeviceError> {
+    fn read_wrench(&mut self, now_ns: u64) -> Result<SensedWrench, DeviceError> {
         if self.sensor.is_none() {
             return self.robot.read_wrench(now_ns);
         }
         let inputs = self.inputs(now_ns)?;
         let sensor = self.sensor.as_mut().expect("checked above");
-        Ok(sensor.read(&inputs, now_ns))
+        Ok(SensedWrench::Sensor(sensor.read(&inputs, now_ns)))
+    }
+}
+
+impl Lifecycle for InstrumentedRobot {
+    fn enable(&mut self, now_ns: u64) -> Result<(), DeviceError> {
+        self.robot.enable(now_ns)
+    }
+    fn estop(&mut self, now_ns: u64) {
+        self.robot.estop(now_ns);
+    }
+    fn state(&self) -> DeviceState {
+        self.robot.state()
     }
 }
 
@@ -98,8 +110,8 @@ mod tests {
         let mut a = InstrumentedRobot::new(SpringWallRobot::new(cfg.clone()), None);
         let mut b = SpringWallRobot::new(cfg);
         assert_eq!(
-            a.read_wrench(5 * MS).unwrap(),
-            b.read_wrench(5 * MS).unwrap()
+            a.read_wrench(5 * MS).unwrap().base().unwrap(),
+            b.read_wrench(5 * MS).unwrap().base().unwrap()
         );
     }
 
@@ -109,7 +121,7 @@ mod tests {
             SpringWallRobot::new(SpringWallConfig::default()),
             Some(ideal_sensor()),
         );
-        let w = r.read_wrench(10 * MS).unwrap();
+        let w = r.read_wrench(10 * MS).unwrap().sensor().unwrap();
         let m = r.sensor().unwrap().model().tool().mass_kg;
         // Identity orientation, sensor aligned (ideal): the tool's weight pulls along −z.
         let expected = r.sensor().unwrap().model().sensor_in_flange().inverse()
@@ -123,13 +135,13 @@ mod tests {
         let cfg = SpringWallConfig::default();
         let mut bare = SpringWallRobot::new(cfg.clone());
         let mut r = InstrumentedRobot::new(SpringWallRobot::new(cfg), Some(ideal_sensor()));
-        let free = r.read_wrench(0).unwrap().force;
+        let free = r.read_wrench(0).unwrap().sensor().unwrap().force;
         let mut target = Iso::identity();
         target.position = Vector3::new(0.4, 0.0, 0.27);
         r.command_tool(target, 0).unwrap();
         bare.command_tool(target, 0).unwrap();
-        let pressed = r.read_wrench(3000 * MS).unwrap().force;
-        let contact = bare.read_wrench(3000 * MS).unwrap().force;
+        let pressed = r.read_wrench(3000 * MS).unwrap().sensor().unwrap().force;
+        let contact = bare.read_wrench(3000 * MS).unwrap().base().unwrap().force;
         assert!(contact.z > 5.0, "{contact:?}");
         let r_fs = r.sensor().unwrap().model().sensor_in_flange();
         assert!(((pressed - free) - r_fs.inverse() * contact).norm() < 4e-3);

@@ -13,6 +13,9 @@
 //!   contact force.
 //! - [`instrumented::InstrumentedRobot`]: that robot carrying a simulated force/torque
 //!   sensor and tool ([`sensor`]), so the slave reads a raw wrench to compensate.
+//! - [`robots::SimulatedRobot`]: a serial robot of the `teleop-kinematics` catalogue (or
+//!   any D-H chain) moved by per-joint servos; the kinematics themselves are product code
+//!   and live in that crate, only the simulated servos are here.
 
 pub mod devices;
 pub mod instrumented;

@@ -7,13 +7,17 @@
 //!
 //! `m ẍ = k_h (x_d − x) + b_h (ẋ_d − ẋ) + F_device`
 //!
-//! integrated by semi-implicit Euler in 0.25 ms sub-steps. The clutch engages after
+//! integrated by semi-implicit Euler in 0.25 ms sub-steps. The operator engages after
 //! `engage_after_s`; the operator is always present.
 
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
-use teleop_shared::hw::{DeviceError, ForceActuator, HandleSensor, HandleState};
-use teleop_shared::math::{clamp_norm, Iso};
+use teleop_hw::{
+    clamp_norm, DeviceError, DeviceErrorKind, DeviceState, ForceActuator, HandleSensor,
+    HandleState, Iso, Lifecycle, LifecycleLatch,
+};
+
+const DEVICE: &str = "scripted-hand";
 
 use crate::integrate::Stepper;
 
@@ -52,7 +56,7 @@ pub struct ScriptedHandConfig {
     /// Length of one reach-and-press cycle (s).
     #[serde(default = "d_period")]
     pub period_s: f64,
-    /// The clutch engages this long after start (s).
+    /// The operator engages (presses the pedal) this long after start (s).
     #[serde(default = "d_engage")]
     pub engage_after_s: f64,
     /// Stiffness of the hand holding the handle (N/m).
@@ -133,6 +137,7 @@ pub struct ScriptedHand {
     x: Vector3<f64>,
     v: Vector3<f64>,
     force: Vector3<f64>,
+    life: LifecycleLatch,
 }
 
 impl ScriptedHand {
@@ -146,6 +151,7 @@ impl ScriptedHand {
             x,
             v: Vector3::zeros(),
             force: Vector3::zeros(),
+            life: LifecycleLatch::new(DeviceState::Enabled),
         }
     }
 
@@ -202,7 +208,7 @@ impl HandleSensor for ScriptedHand {
             },
             linear_velocity: self.v,
             angular_velocity: Vector3::zeros(),
-            clutch: self.elapsed_s(now_ns) >= self.cfg.engage_after_s,
+            engaged: self.elapsed_s(now_ns) >= self.cfg.engage_after_s,
             operator_present: true,
             gripper: 0.0,
         })
@@ -212,18 +218,39 @@ impl HandleSensor for ScriptedHand {
 impl ForceActuator for ScriptedHand {
     fn apply_force(&mut self, force: Vector3<f64>, now_ns: u64) -> Result<(), DeviceError> {
         if !force.iter().all(|f| f.is_finite()) {
-            return Err(DeviceError {
-                device: "scripted-hand".into(),
-                reason: format!("refused non-finite force {force:?}"),
-            });
+            return Err(DeviceError::new(
+                DEVICE,
+                DeviceErrorKind::OutOfRange,
+                format!("refused non-finite force {force:?}"),
+            ));
         }
         self.advance(now_ns);
+        self.life.check(DEVICE)?;
         self.force = clamp_norm(force, self.cfg.max_force_n).0;
         Ok(())
     }
 
     fn max_force_n(&self) -> f64 {
         self.cfg.max_force_n
+    }
+}
+
+impl Lifecycle for ScriptedHand {
+    fn enable(&mut self, now_ns: u64) -> Result<(), DeviceError> {
+        self.advance(now_ns);
+        self.life.enable();
+        Ok(())
+    }
+
+    fn estop(&mut self, now_ns: u64) {
+        // No force on the hand from now on.
+        self.advance(now_ns);
+        self.force = Vector3::zeros();
+        self.life.estop();
+    }
+
+    fn state(&self) -> DeviceState {
+        self.life.state()
     }
 }
 
@@ -279,10 +306,10 @@ mod tests {
     }
 
     #[test]
-    fn clutch_engages_after_the_configured_time() {
+    fn engages_after_the_configured_time() {
         let mut h = ScriptedHand::new(ScriptedHandConfig::default());
-        assert!(!h.read_handle(5 * MS).unwrap().clutch);
-        assert!(!h.read_handle(150 * MS).unwrap().clutch);
-        assert!(h.read_handle(206 * MS).unwrap().clutch);
+        assert!(!h.read_handle(5 * MS).unwrap().engaged);
+        assert!(!h.read_handle(150 * MS).unwrap().engaged);
+        assert!(h.read_handle(206 * MS).unwrap().engaged);
     }
 }

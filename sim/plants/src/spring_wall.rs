@@ -12,12 +12,14 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
-use teleop_shared::hw::{
-    DeviceError, ToolPoseActuator, ToolPoseSensor, ToolState, WrenchReading, WrenchSensor,
+use teleop_hw::{
+    BaseWrench, DeviceError, DeviceErrorKind, DeviceState, Iso, Lifecycle, LifecycleLatch,
+    SensedWrench, ToolPoseActuator, ToolPoseSensor, ToolState, WrenchSensor,
 };
-use teleop_shared::math::Iso;
 
 use crate::integrate::Stepper;
+
+const DEVICE: &str = "spring-wall robot";
 
 fn d_start() -> [f64; 3] {
     [0.4, 0.0, 0.3]
@@ -132,6 +134,7 @@ pub struct SpringWallRobot {
     v: Vector3<f64>,
     rotation: UnitQuaternion<f64>,
     target: Iso,
+    life: LifecycleLatch,
 }
 
 impl SpringWallRobot {
@@ -151,6 +154,8 @@ impl SpringWallRobot {
                 position: x,
                 rotation,
             },
+            // A simulated robot comes up enabled, as one whose pendant released the brakes.
+            life: LifecycleLatch::new(DeviceState::Enabled),
             cfg,
         }
     }
@@ -203,24 +208,46 @@ impl ToolPoseSensor for SpringWallRobot {
 impl ToolPoseActuator for SpringWallRobot {
     fn command_tool(&mut self, target: Iso, now_ns: u64) -> Result<(), DeviceError> {
         if !target.position.iter().all(|v| v.is_finite()) {
-            return Err(DeviceError {
-                device: "spring-wall robot".into(),
-                reason: format!("refused non-finite target {:?}", target.position),
-            });
+            return Err(DeviceError::new(
+                DEVICE,
+                DeviceErrorKind::OutOfRange,
+                format!("refused non-finite target {:?}", target.position),
+            ));
         }
+        self.life.check(DEVICE)?;
         self.advance(now_ns);
         self.target = target;
         Ok(())
     }
 }
 
-impl WrenchSensor for SpringWallRobot {
-    fn read_wrench(&mut self, now_ns: u64) -> Result<WrenchReading, DeviceError> {
+impl Lifecycle for SpringWallRobot {
+    fn enable(&mut self, now_ns: u64) -> Result<(), DeviceError> {
         self.advance(now_ns);
-        Ok(WrenchReading {
-            force: self.contact_force(&self.x, &self.v),
-            torque: Vector3::zeros(),
-        })
+        self.life.enable();
+        Ok(())
+    }
+
+    fn estop(&mut self, now_ns: u64) {
+        // Stop where it is: the servo holds the present position.
+        self.advance(now_ns);
+        self.target.position = self.x;
+        self.life.estop();
+    }
+
+    fn state(&self) -> DeviceState {
+        self.life.state()
+    }
+}
+
+impl WrenchSensor for SpringWallRobot {
+    fn read_wrench(&mut self, now_ns: u64) -> Result<SensedWrench, DeviceError> {
+        self.advance(now_ns);
+        // The ideal contact force, already in the base frame (the wall is in the world).
+        Ok(SensedWrench::Base(BaseWrench::new(
+            self.contact_force(&self.x, &self.v),
+            Vector3::zeros(),
+        )))
     }
 }
 
@@ -237,7 +264,7 @@ mod tests {
         let mut target = Iso::identity();
         target.position = Vector3::new(0.4, 0.0, 0.28 - depth_target);
         r.command_tool(target, 0).unwrap();
-        let f = r.read_wrench(2000 * MS).unwrap().force;
+        let f = r.read_wrench(2000 * MS).unwrap().base().unwrap().force;
         (r, f.z)
     }
 
@@ -257,7 +284,7 @@ mod tests {
         r.command_tool(target, 0).unwrap();
         let s = r.read_tool(1000 * MS).unwrap();
         assert!((s.pose.position - target.position).norm() < 1e-4);
-        assert_eq!(r.read_wrench(1000 * MS).unwrap().force, Vector3::zeros());
+        assert_eq!(r.read_wrench(1000 * MS).unwrap().base().unwrap().force, Vector3::zeros());
     }
 
     #[test]

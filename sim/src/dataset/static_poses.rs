@@ -26,12 +26,12 @@ use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use teleop_plants::robots::Mc2e;
+use teleop_kinematics::Mc2e;
 use teleop_plants::sensor::{
     DisturbanceParams, DriftParams, ForceTorqueSensor, FtSensorConfig, InstrumentParams,
     ReadingInputs, SensorParams, ToolParams,
 };
-use teleop_shared::hw::WrenchReading;
+use teleop_shared::hw::SensorWrench;
 
 use super::free_motion::part_seed;
 use super::{params_err, truth_json, DatasetError, Options, Part, Table};
@@ -121,7 +121,7 @@ fn poses(rng: &mut ChaCha8Rng, n_ident: usize, n_valid: usize) -> Vec<(bool, [f6
         .collect()
 }
 
-fn mean_reading(sensor: &mut ForceTorqueSensor, inputs: &ReadingInputs, t0: f64) -> WrenchReading {
+fn mean_reading(sensor: &mut ForceTorqueSensor, inputs: &ReadingInputs, t0: f64) -> SensorWrench {
     let (mut f, mut tq) = (Vector3::zeros(), Vector3::zeros());
     for k in 0..READINGS_PER_POSE {
         let w = sensor.read(inputs, ((t0 + k as f64 * 1e-3) * 1e9).round() as u64);
@@ -129,10 +129,7 @@ fn mean_reading(sensor: &mut ForceTorqueSensor, inputs: &ReadingInputs, t0: f64)
         tq += w.torque;
     }
     let n = READINGS_PER_POSE as f64;
-    WrenchReading {
-        force: f / n,
-        torque: tq / n,
-    }
+    SensorWrench::new(f / n, tq / n)
 }
 
 /// Generates the poses: `--part train` writes the `n` identification poses (37 by

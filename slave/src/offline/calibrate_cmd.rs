@@ -8,16 +8,15 @@
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{Quaternion, UnitQuaternion};
-use serde::{Deserialize, Serialize};
+use nalgebra::UnitQuaternion;
+use teleop_identify::calibration::file::{self, CalibrationFile};
+use teleop_identify::calibration::{calibrate, CalibrationError, ForcePair};
+use teleop_identify::file::ModelFileError;
 
-use super::calibration::{calibrate, Calibration, CalibrationError, ForcePair};
 use super::data::{DataError, DataTable};
 use super::samples::{self, SampleError};
-use teleop_shared::runner::write_json;
 
-/// Version of the calibration file format.
-pub const CALIBRATION_VERSION: u32 = 1;
+pub use teleop_identify::calibration::file::CALIBRATION_VERSION;
 
 /// Why `calibrate` failed.
 #[derive(Debug, thiserror::Error)]
@@ -54,22 +53,6 @@ pub enum CalibrateError {
     },
 }
 
-/// The calibration file.
-#[derive(Debug, Serialize)]
-pub struct CalibrationFile {
-    /// Always `teleop-calibration`.
-    pub format: &'static str,
-    /// [`CALIBRATION_VERSION`].
-    pub version: u32,
-    /// The data file it came from.
-    pub data: PathBuf,
-    /// Whether the robot forces were rotated into the flange frame by `qw..qz`.
-    pub flange_orientation_used: bool,
-    /// The result.
-    #[serde(flatten)]
-    pub calibration: Calibration,
-}
-
 fn pairs(t: &DataTable) -> Result<(Vec<ForcePair>, bool), CalibrateError> {
     let robot = samples::vectors(t, ["robot_fx", "robot_fy", "robot_fz"])?;
     let sensor = samples::vectors(t, ["sensor_fx", "sensor_fy", "sensor_fz"])?;
@@ -88,44 +71,13 @@ fn pairs(t: &DataTable) -> Result<(Vec<ForcePair>, bool), CalibrateError> {
     Ok((pairs, flange.is_some()))
 }
 
-/// The fields of a calibration file that its users read.
-#[derive(Debug, Deserialize)]
-struct CalibrationHead {
-    format: String,
-    version: u32,
-    sensor_in_flange: [f64; 4],
-}
-
 /// Reads a calibration file written by [`run`] and returns the sensor frame in the flange
-/// frame, `R_FS`.
+/// frame, `R_FS` ([`file::load_rotation`], its error as [`CalibrateError::BadFile`]).
 pub fn load_rotation(path: &Path) -> Result<UnitQuaternion<f64>, CalibrateError> {
-    let bad = |reason: String| CalibrateError::BadFile {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
-    let head: CalibrationHead = serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
-    if head.format != "teleop-calibration" {
-        return Err(bad(format!(
-            "`format` is \"{}\", not \"teleop-calibration\"",
-            head.format
-        )));
-    }
-    if head.version != CALIBRATION_VERSION {
-        return Err(bad(format!(
-            "calibration file version {}; this build reads version {CALIBRATION_VERSION}",
-            head.version
-        )));
-    }
-    let [w, x, y, z] = head.sensor_in_flange;
-    let q = Quaternion::new(w, x, y, z);
-    if !(q.norm() - 1.0).abs().lt(&1e-3) {
-        return Err(bad(format!(
-            "`sensor_in_flange` has norm {:.4}, not a unit quaternion",
-            q.norm()
-        )));
-    }
-    Ok(UnitQuaternion::from_quaternion(q))
+    file::load_rotation(path).map_err(|e| CalibrateError::BadFile {
+        path: e.path,
+        reason: e.reason,
+    })
 }
 
 /// Runs the whole command: load, calibrate, print, write.
@@ -136,18 +88,16 @@ pub fn run(data: &Path, out: &Path) -> Result<CalibrationFile, CalibrateError> {
         path: data.to_path_buf(),
         source,
     })?;
-    let file = CalibrationFile {
-        format: "teleop-calibration",
-        version: CALIBRATION_VERSION,
-        data: data.to_path_buf(),
-        flange_orientation_used: flange,
-        calibration,
-    };
+    let file = CalibrationFile::new(calibration, data, flange);
     print!("{}", report(&file));
-    write_json(out, &file).map_err(|source| CalibrateError::Write {
+    file.save(out).map_err(|e| CalibrateError::Write {
         path: out.to_path_buf(),
-        source,
+        source: match e {
+            ModelFileError::Io { source, .. } => source,
+            other => std::io::Error::other(other.to_string()),
+        },
     })?;
+    println!("wrote {}", out.display());
     Ok(file)
 }
 

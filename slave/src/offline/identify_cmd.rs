@@ -3,18 +3,22 @@
 //! model as a versioned JSON file.
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::UnitQuaternion;
+use teleop_identify::file::ModelFileError;
+use teleop_identify::force_estimator::ForceEstimatorFile;
+use teleop_identify::tool_model::{ModelFile, OrientationFrame};
+use teleop_identify::Progress;
 
 use super::calibrate_cmd::{self, CalibrateError};
 use super::data::{DataError, DataTable};
-use super::methods::{self, Method, MethodError, Settings, EVERY_METHOD};
+use super::files::{saved, write_json, WRITTEN_BY};
+use super::methods::{self, Method, MethodError, Settings, Trained, EVERY_METHOD};
+use super::progress::with_progress;
 use super::scores;
 use super::sweep;
 use super::table::{self, MethodResult};
-use crate::tool_model::{ModelFile, ModelFileError, OrientationFrame, ToolModel};
 
 /// What the `qw..qz` columns of the data are.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -222,44 +226,14 @@ pub fn model_path(out: &Path, method: Method, all: bool) -> PathBuf {
     out.with_file_name(format!("{stem}.{}.json", method.name()))
 }
 
-/// A progress bar on standard error while `work` runs (hidden when standard error is not
-/// a terminal): a spinner with the elapsed time, and for the iterative methods the step,
-/// the most steps and the validation loss.
-pub fn with_progress<T>(
-    message: String,
-    work: impl FnOnce(&mut dyn FnMut(usize, usize, f64)) -> T,
-) -> T {
-    let bar = ProgressBar::new_spinner();
-    let with_bar = "{spinner} {prefix} {bar:30} {pos}/{len} {msg} [{elapsed}]";
-    if let Ok(style) = ProgressStyle::with_template("{spinner} {prefix} [{elapsed}]") {
-        bar.set_style(style);
-    }
-    bar.set_prefix(message);
-    bar.enable_steady_tick(Duration::from_millis(120));
-    let mut styled = false;
-    let out = work(&mut |step, total, loss| {
-        if !styled {
-            if let Ok(style) = ProgressStyle::with_template(with_bar) {
-                bar.set_style(style);
-            }
-            bar.set_length(total as u64);
-            styled = true;
-        }
-        bar.set_position(step as u64);
-        bar.set_message(format!("validation loss {loss:.4e}"));
-    });
-    bar.finish_and_clear();
-    out
-}
-
 /// Trains `m` on the training table, reporting each step to `progress`, and scores it on
 /// both tables.
 pub fn train_and_score(
     m: Method,
     (train, test): (&DataTable, Option<&DataTable>),
     s: &Settings,
-    progress: &mut dyn FnMut(usize, usize, f64),
-) -> Result<(ToolModel, MethodResult), IdentifyError> {
+    progress: &mut Progress<'_>,
+) -> Result<(Trained, MethodResult), IdentifyError> {
     let hint = match (m, s.frame, s.sensor_in_flange) {
         (Method::Ls | Method::Inertial | Method::Dnn, OrientationFrame::Flange, None) => {
             FLANGE_HINT
@@ -304,11 +278,22 @@ fn run_method(
 ) -> Result<MethodResult, IdentifyError> {
     let msg = format!("training {} on {} rows", m.name(), data.0.rows());
     let (model, result) = with_progress(msg, |p| train_and_score(m, data, s, p))?;
-    let (frame, rotate) = s.input_frame(m);
-    let mut file = ModelFile::new(model, data.0.path(), data.0.rows());
-    file.orientation = frame;
-    file.sensor_in_flange = rotate.as_ref().map(quat_array);
-    file.save(out)?;
+    let (trained_on, rows) = (data.0.path(), data.0.rows());
+    match model {
+        Trained::Tool(model) => {
+            let (frame, rotate) = s.input_frame(m);
+            let mut file = ModelFile::new(model, trained_on, rows);
+            file.written_by = WRITTEN_BY.into();
+            file.orientation = frame;
+            file.sensor_in_flange = rotate.as_ref().map(quat_array);
+            saved(file.save(out), out)?;
+        }
+        Trained::Estimator(model) => {
+            let mut file = ForceEstimatorFile::new(model, trained_on, rows);
+            file.written_by = WRITTEN_BY.into();
+            saved(file.save(out), out)?;
+        }
+    }
     Ok(result)
 }
 
@@ -316,18 +301,9 @@ fn quat_array(q: &UnitQuaternion<f64>) -> [f64; 4] {
     [q.w, q.i, q.j, q.k]
 }
 
-/// Runs the whole command; returns what it printed the tables of.
-pub fn run(a: &IdentifyArgs) -> Result<Vec<MethodResult>, IdentifyError> {
-    let s = settings(a)?;
-    let mut train = DataTable::load(&a.train)?;
-    if let Some(n) = a.max_rows {
-        train = train.thinned(n);
-    }
-    let test = a.test.as_deref().map(DataTable::load).transpose()?;
-    if a.sweep {
-        return sweep::run(a, &s, &train, test.as_ref()).map(|_| Vec::new());
-    }
-    let (plan, skipped) = plan(a.method, &train)?;
+/// The first line printed: the rows, the frame of the orientation columns, the testing
+/// file.
+fn describe(a: &IdentifyArgs, s: &Settings, train: &DataTable, test: Option<&DataTable>) -> String {
     let frame = match s.frame {
         OrientationFrame::Flange => "flange",
         OrientationFrame::Sensor => "sensor",
@@ -341,17 +317,24 @@ pub fn run(a: &IdentifyArgs) -> Result<Vec<MethodResult>, IdentifyError> {
         Ok(_) => format!(" (orientation columns: {frame} frame{calibrated})"),
         Err(_) => String::new(),
     };
-    let testing = test.as_ref().map_or(String::new(), |t| {
+    let testing = test.map_or(String::new(), |t| {
         format!("; testing on {} rows from {}", t.rows(), t.path().display())
     });
-    println!(
+    format!(
         "{} rows from {}{orientation}{testing}",
         train.rows(),
         a.train.display()
-    );
-    if !skipped.is_empty() {
-        println!("skipped: {}", skipped.join(", "));
-    }
+    )
+}
+
+/// Runs every method of the plan, writing each model file; `all` runs what it can and
+/// says what it could not.
+fn run_plan(
+    plan: Vec<Method>,
+    a: &IdentifyArgs,
+    s: &Settings,
+    data: (&DataTable, Option<&DataTable>),
+) -> Result<Vec<MethodResult>, IdentifyError> {
     let all = a.method == Method::All;
     let out = a
         .out
@@ -359,10 +342,8 @@ pub fn run(a: &IdentifyArgs) -> Result<Vec<MethodResult>, IdentifyError> {
         .ok_or_else(|| IdentifyError::Usage("--out MODEL.json is needed".into()))?;
     let mut results = Vec::new();
     for m in plan {
-        let path = model_path(out, m, all);
-        match run_method(m, (&train, test.as_ref()), &s, &path) {
+        match run_method(m, data, s, &model_path(out, m, all)) {
             Ok(r) => results.push(r),
-            // `all` runs what it can and says what it could not.
             Err(IdentifyError::Method {
                 method,
                 reason,
@@ -379,20 +360,30 @@ pub fn run(a: &IdentifyArgs) -> Result<Vec<MethodResult>, IdentifyError> {
             path: a.train.clone(),
         });
     }
+    Ok(results)
+}
+
+/// Runs the whole command; returns what it printed the tables of.
+pub fn run(a: &IdentifyArgs) -> Result<Vec<MethodResult>, IdentifyError> {
+    let s = settings(a)?;
+    let mut train = DataTable::load(&a.train)?;
+    if let Some(n) = a.max_rows {
+        train = train.thinned(n);
+    }
+    let test = a.test.as_deref().map(DataTable::load).transpose()?;
+    if a.sweep {
+        return sweep::run(a, &s, &train, test.as_ref()).map(|_| Vec::new());
+    }
+    let (plan, skipped) = plan(a.method, &train)?;
+    println!("{}", describe(a, &s, &train, test.as_ref()));
+    if !skipped.is_empty() {
+        println!("skipped: {}", skipped.join(", "));
+    }
+    let results = run_plan(plan, a, &s, (&train, test.as_ref()))?;
     print!("{}", table::tool_table(&results));
     print!("{}", table::narx_table(&results));
     if let Some(p) = &a.report_json {
         write_json(p, &results)?;
     }
     Ok(results)
-}
-
-/// Writes any serialisable value as pretty JSON (and says so).
-pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), IdentifyError> {
-    teleop_shared::runner::write_json(path, value).map_err(|source| {
-        IdentifyError::Write(ModelFileError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    })
 }

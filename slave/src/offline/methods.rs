@@ -9,11 +9,13 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
+use teleop_identify::force_estimator::ForceEstimatorModel;
+use teleop_identify::inertial::{self, InertialConfig, MotionState};
+use teleop_identify::tool_model::{CfModel, OrientationFrame, ToolModel};
+use teleop_identify::{ann, cf, dnn, ls, metrics, narx, Progress};
+
 use super::data::DataTable;
 use super::samples::{self, SampleError};
-use crate::identify::inertial::{self, InertialConfig, MotionState};
-use crate::identify::{ann, cf, dnn, ls, narx};
-use crate::tool_model::{CfModel, OrientationFrame, ToolModel};
 
 /// A method of `teleop-slave identify`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -176,7 +178,7 @@ pub enum MethodError {
     Narx(#[from] narx::NarxError),
     /// The predictions could not be scored.
     #[error(transparent)]
-    Metrics(#[from] crate::identify::metrics::MetricsError),
+    Metrics(#[from] metrics::MetricsError),
 }
 
 impl Settings {
@@ -215,8 +217,28 @@ pub fn states(
         .collect())
 }
 
+/// A trained model of any method: a tool-compensation model, or seed 002's force
+/// estimator, which is not one and is written to its own kind of file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Trained {
+    /// `cf`, `ann`, `ls`, `inertial` or `dnn`.
+    Tool(ToolModel),
+    /// `narx`.
+    Estimator(ForceEstimatorModel),
+}
+
+impl Trained {
+    /// The method's command-line name.
+    pub fn method(&self) -> &'static str {
+        match self {
+            Trained::Tool(m) => m.method(),
+            Trained::Estimator(m) => m.method(),
+        }
+    }
+}
+
 /// Trains `method` (not `all`) on the table.
-pub fn train(method: Method, t: &DataTable, s: &Settings) -> Result<ToolModel, MethodError> {
+pub fn train(method: Method, t: &DataTable, s: &Settings) -> Result<Trained, MethodError> {
     train_with_progress(method, t, s, &mut |_, _, _| {})
 }
 
@@ -226,69 +248,109 @@ pub fn train_with_progress(
     method: Method,
     t: &DataTable,
     s: &Settings,
-    progress: &mut dyn FnMut(usize, usize, f64),
-) -> Result<ToolModel, MethodError> {
+    progress: &mut Progress<'_>,
+) -> Result<Trained, MethodError> {
     let (_, rotate) = s.input_frame(method);
     let rotate = rotate.as_ref();
-    Ok(match method {
-        Method::Cf => {
-            let q = samples::quaternion_arrays(&samples::orientations(t, None)?);
-            let f = samples::arrays(&samples::forces(t)?);
-            let opts = cf::CfOptions {
-                gravity_m_s2: s.gravity_m_s2,
-                ..cf::CfOptions::default()
-            };
-            let fit = cf::fit(&q, &f, &opts)?;
-            ToolModel::Cf(CfModel {
-                params: fit.params,
-                gravity_m_s2: s.gravity_m_s2,
-            })
-        }
-        Method::Ann => {
-            let q = samples::quaternion_arrays(&samples::orientations(t, None)?);
-            let f = samples::arrays(&samples::forces(t)?);
-            let hidden = s.hidden.unwrap_or(ANN_HIDDEN);
-            let steps = s.max_iterations.unwrap_or(ANN_MAX_ITERATIONS);
-            let m = ann::fit_with_progress((&q, &f), hidden, s.seed, steps, progress)?;
-            ToolModel::Ann(m)
-        }
-        Method::Ls => {
-            let cfg = ls::LsConfig {
-                instrument_mass_kg: s.instrument_mass_kg,
-                gravity_norm_m_s2: Vector3::from(s.gravity_m_s2).norm(),
-                ..ls::LsConfig::default()
-            };
-            ToolModel::Ls(ls::identify(&samples::static_samples(t, rotate)?, &cfg)?)
-        }
-        Method::Inertial => {
-            let cfg = InertialConfig {
-                gravity_base_m_s2: Vector3::from(s.gravity_m_s2),
-                ..InertialConfig::default()
-            };
-            let m = inertial::identify(&samples::motion_samples(t, rotate)?, &cfg)?;
-            ToolModel::Inertial(m)
-        }
-        Method::Dnn => {
-            let mut cfg = dnn::DnnConfig {
-                seed: s.seed,
-                ..dnn::DnnConfig::default()
-            };
-            if let Some(h) = s.hidden {
-                cfg.hidden = vec![h; cfg.hidden.len()];
-            }
-            let samples = samples::motion_samples(t, rotate)?;
-            ToolModel::Dnn(dnn::fit_with_progress(&samples, &cfg, progress)?)
-        }
-        Method::Narx => {
-            let d = narx::NarxConfig::default();
-            let cfg = narx::NarxConfig {
-                hidden: s.hidden.unwrap_or(d.hidden),
-                seed: s.seed,
-                max_iterations: s.max_iterations.unwrap_or(d.max_iterations),
-                ..d
-            };
-            ToolModel::Narx(narx::fit(&samples::needle_cycles(t)?, &cfg)?)
-        }
+    let tool = match method {
+        Method::Cf => fit_cf(t, s)?,
+        Method::Ann => fit_ann(t, s, progress)?,
+        Method::Ls => fit_ls(t, s, rotate)?,
+        Method::Inertial => fit_inertial(t, s, rotate)?,
+        Method::Dnn => fit_dnn(t, s, rotate, progress)?,
+        Method::Narx => return Ok(Trained::Estimator(fit_narx(t, s)?)),
         Method::All => unreachable!("`all` is expanded by the caller"),
-    })
+    };
+    Ok(Trained::Tool(tool))
+}
+
+/// Seed 000's orientations (flange) and forces of the table, as arrays.
+fn orientation_force_arrays(t: &DataTable) -> Result<(Vec<[f64; 4]>, Vec<[f64; 3]>), MethodError> {
+    let q = samples::quaternion_arrays(&samples::orientations(t, None)?);
+    Ok((q, samples::arrays(&samples::forces(t)?)))
+}
+
+fn fit_cf(t: &DataTable, s: &Settings) -> Result<ToolModel, MethodError> {
+    let (q, f) = orientation_force_arrays(t)?;
+    let opts = cf::CfOptions {
+        gravity_m_s2: s.gravity_m_s2,
+        ..cf::CfOptions::default()
+    };
+    let fit = cf::fit(&q, &f, &opts)?;
+    Ok(ToolModel::Cf(CfModel {
+        params: fit.params,
+        gravity_m_s2: s.gravity_m_s2,
+    }))
+}
+
+fn fit_ann(
+    t: &DataTable,
+    s: &Settings,
+    progress: &mut Progress<'_>,
+) -> Result<ToolModel, MethodError> {
+    let (q, f) = orientation_force_arrays(t)?;
+    let hidden = s.hidden.unwrap_or(ANN_HIDDEN);
+    let steps = s.max_iterations.unwrap_or(ANN_MAX_ITERATIONS);
+    let m = ann::fit_with_progress((&q, &f), hidden, s.seed, steps, progress)?;
+    Ok(ToolModel::Ann(m))
+}
+
+fn fit_ls(
+    t: &DataTable,
+    s: &Settings,
+    rotate: Option<&UnitQuaternion<f64>>,
+) -> Result<ToolModel, MethodError> {
+    let cfg = ls::LsConfig {
+        instrument_mass_kg: s.instrument_mass_kg,
+        gravity_norm_m_s2: Vector3::from(s.gravity_m_s2).norm(),
+        ..ls::LsConfig::default()
+    };
+    Ok(ToolModel::Ls(ls::identify(
+        &samples::static_samples(t, rotate)?,
+        &cfg,
+    )?))
+}
+
+fn fit_inertial(
+    t: &DataTable,
+    s: &Settings,
+    rotate: Option<&UnitQuaternion<f64>>,
+) -> Result<ToolModel, MethodError> {
+    let cfg = InertialConfig {
+        gravity_base_m_s2: Vector3::from(s.gravity_m_s2),
+        ..InertialConfig::default()
+    };
+    let m = inertial::identify(&samples::motion_samples(t, rotate)?, &cfg)?;
+    Ok(ToolModel::Inertial(m))
+}
+
+fn fit_dnn(
+    t: &DataTable,
+    s: &Settings,
+    rotate: Option<&UnitQuaternion<f64>>,
+    progress: &mut Progress<'_>,
+) -> Result<ToolModel, MethodError> {
+    let mut cfg = dnn::DnnConfig {
+        seed: s.seed,
+        ..dnn::DnnConfig::default()
+    };
+    if let Some(h) = s.hidden {
+        cfg.hidden = vec![h; cfg.hidden.len()];
+    }
+    let samples = samples::motion_samples(t, rotate)?;
+    Ok(ToolModel::Dnn(dnn::fit_with_progress(
+        &samples, &cfg, progress,
+    )?))
+}
+
+fn fit_narx(t: &DataTable, s: &Settings) -> Result<ForceEstimatorModel, MethodError> {
+    let d = narx::NarxConfig::default();
+    let cfg = narx::NarxConfig {
+        hidden: s.hidden.unwrap_or(d.hidden),
+        seed: s.seed,
+        max_iterations: s.max_iterations.unwrap_or(d.max_iterations),
+        ..d
+    };
+    let m = narx::fit(&samples::needle_cycles(t)?, &cfg)?;
+    Ok(ForceEstimatorModel::Narx(m))
 }

@@ -14,10 +14,11 @@ use std::path::PathBuf;
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
+use teleop_identify::inertial::{MotionSample, MotionState};
+use teleop_identify::ls::StaticSample;
+use teleop_identify::narx::{split_cycles, Cycle, N_INPUTS};
+
 use super::data::{DataError, DataTable};
-use crate::identify::inertial::{MotionSample, MotionState};
-use crate::identify::ls::StaticSample;
-use crate::identify::narx::{split_cycles, Cycle, N_INPUTS};
 
 /// Largest accepted `|‖q‖ − 1|` of an orientation row.
 pub const QUATERNION_TOLERANCE: f64 = 1e-3;

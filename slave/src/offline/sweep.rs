@@ -5,12 +5,14 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
+use teleop_identify::ann::AnnModel;
+use teleop_identify::tool_model::{ModelFile, ToolModel};
 
 use super::data::DataTable;
-use super::identify_cmd::{train_and_score, write_json, IdentifyArgs, IdentifyError};
-use super::methods::{Method, Settings};
+use super::files::{saved, write_json, WRITTEN_BY};
+use super::identify_cmd::{train_and_score, IdentifyArgs, IdentifyError};
+use super::methods::{Method, Settings, Trained};
 use super::scores::Scores;
-use crate::tool_model::{ModelFile, ToolModel};
 
 /// Table 1's hidden sizes.
 pub const TABLE1_NEURONS: [usize; 9] = [2, 4, 8, 10, 15, 20, 30, 40, 50];
@@ -56,22 +58,21 @@ fn one(
     s: &Settings,
     train: &DataTable,
     test: Option<&DataTable>,
-) -> Result<(SweepRow, ToolModel), IdentifyError> {
+) -> Result<(SweepRow, AnnModel), IdentifyError> {
     let settings = Settings {
         hidden: Some(hidden),
         ..s.clone()
     };
     let data = (train, test);
     let (model, r) = train_and_score(Method::Ann, data, &settings, &mut |_, _, _| {})?;
-    let iterations = match &model {
-        ToolModel::Ann(m) => m.report.iterations,
-        _ => 0,
+    let Trained::Tool(ToolModel::Ann(model)) = model else {
+        unreachable!("`ann` trains an eq. 6 network, not {}", model.method())
     };
     let row = SweepRow {
         hidden,
         train_mean_rmse: mean_rmse(&r.train.scores),
         test_mean_rmse: r.test.map(|t| mean_rmse(&t.scores)),
-        iterations,
+        iterations: model.report.iterations,
         train_time_s: r.train_time_s,
     };
     Ok((row, model))
@@ -109,13 +110,8 @@ pub fn render(rows: &[SweepRow], train_rows: usize, test_rows: Option<usize>) ->
     out
 }
 
-/// Runs the sweep of `--sweep` (only `ann` sweeps).
-pub fn run(
-    a: &IdentifyArgs,
-    s: &Settings,
-    train: &DataTable,
-    test: Option<&DataTable>,
-) -> Result<Vec<SweepRow>, IdentifyError> {
+/// The hidden sizes to sweep: `--neurons`, or Table 1's.
+fn neurons(a: &IdentifyArgs) -> Result<Vec<usize>, IdentifyError> {
     if a.method != Method::Ann {
         return Err(IdentifyError::Usage(format!(
             "--sweep reproduces seed 000 Table 1 and needs --method ann, not {}",
@@ -128,6 +124,17 @@ pub fn run(
             "--neurons needs hidden sizes of at least 1".into(),
         ));
     }
+    Ok(neurons)
+}
+
+/// Trains a network of each size, with a progress bar; returns the rows and the network
+/// of lowest testing ε̄ (training ε̄ without a testing file).
+fn sweep(
+    neurons: &[usize],
+    s: &Settings,
+    train: &DataTable,
+    test: Option<&DataTable>,
+) -> Result<(Vec<SweepRow>, Option<AnnModel>), IdentifyError> {
     let bar = ProgressBar::new(neurons.len() as u64);
     if let Ok(style) =
         ProgressStyle::with_template("{bar:30} {pos}/{len} networks {msg} [{elapsed}]")
@@ -135,8 +142,8 @@ pub fn run(
         bar.set_style(style);
     }
     let mut rows: Vec<SweepRow> = Vec::new();
-    let mut best: Option<(f64, ToolModel)> = None;
-    for &h in &neurons {
+    let mut best: Option<(f64, AnnModel)> = None;
+    for &h in neurons {
         bar.set_message(format!("training {h} hidden units"));
         let (row, model) = one(h, s, train, test)?;
         let key = row.test_mean_rmse.unwrap_or(row.train_mean_rmse);
@@ -147,14 +154,26 @@ pub fn run(
         bar.inc(1);
     }
     bar.finish_and_clear();
+    Ok((rows, best.map(|(_, m)| m)))
+}
+
+/// Runs the sweep of `--sweep` (only `ann` sweeps).
+pub fn run(
+    a: &IdentifyArgs,
+    s: &Settings,
+    train: &DataTable,
+    test: Option<&DataTable>,
+) -> Result<Vec<SweepRow>, IdentifyError> {
+    let (rows, best) = sweep(&neurons(a)?, s, train, test)?;
     print!("{}", render(&rows, train.rows(), test.map(DataTable::rows)));
-    if let (Some(out), Some((_, model))) = (&a.out, best) {
-        let hidden = match &model {
-            ToolModel::Ann(m) => m.net.shape().hidden,
-            _ => 0,
-        };
-        println!("keeping the network of {hidden} hidden units");
-        ModelFile::new(model, train.path(), train.rows()).save(out)?;
+    if let (Some(out), Some(model)) = (&a.out, best) {
+        println!(
+            "keeping the network of {} hidden units",
+            model.net.shape().hidden
+        );
+        let mut file = ModelFile::new(ToolModel::Ann(model), train.path(), train.rows());
+        file.written_by = WRITTEN_BY.into();
+        saved(file.save(out), out)?;
     }
     if let Some(p) = &a.report_json {
         write_json(p, &rows)?;

@@ -4,9 +4,10 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
+use teleop_identify::metrics::EuclideanStats;
+use teleop_identify::narx::NarxMetrics;
+
 use super::scores::{Scored, Scores, ToolScores};
-use crate::identify::metrics::EuclideanStats;
-use crate::identify::narx::NarxMetrics;
 
 /// One method's outcome: its scores on the training file and, if given, the testing file.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -21,8 +21,8 @@
 //! (no drift).
 
 use nalgebra::{UnitQuaternion, Vector3};
-use teleop_shared::hw::{DeviceError, ForceActuator, HandleSensor, HandleState};
-use teleop_shared::math::{clamp_norm, Iso};
+use teleop_hw::{DeviceError, DeviceErrorKind, ForceActuator, HandleSensor, HandleState};
+use teleop_hw::{clamp_norm, Iso};
 
 use super::limits::{coulomb_gain, joint_stop, Thermal};
 use super::spec::DeviceSpec;
@@ -306,7 +306,7 @@ impl HapticDevice {
             pose: Iso { position, rotation },
             linear_velocity: self.v,
             angular_velocity,
-            clutch: self.inputs.pedal,
+            engaged: self.inputs.pedal,
             operator_present: self.inputs.present,
             gripper,
         }
@@ -330,10 +330,11 @@ impl HapticDevice {
         if force.iter().all(|f| f.is_finite()) {
             return Ok(());
         }
-        Err(DeviceError {
-            device: self.spec.name.clone(),
-            reason: format!("refused non-finite force {force:?}"),
-        })
+        Err(DeviceError::new(
+            self.spec.name.clone(),
+            DeviceErrorKind::OutOfRange,
+            format!("refused non-finite force {force:?}"),
+        ))
     }
 
     /// Refuses a non-finite torque, or any torque on a wrist that is not actuated.
@@ -345,10 +346,11 @@ impl HapticDevice {
         } else {
             return Ok(());
         };
-        Err(DeviceError {
-            device: self.spec.name.clone(),
+        Err(DeviceError::new(
+            self.spec.name.clone(),
+            DeviceErrorKind::OutOfRange,
             reason,
-        })
+        ))
     }
 
     /// Records a force command (N, device frame) without advancing; it takes effect at

@@ -12,10 +12,10 @@
 //!   back from the peak to the continuous rating under a thermal rule), the operator's
 //!   hand ([`HandLoad`]), viscous and smoothly regularised Coulomb friction, and the
 //!   workspace end-stops, which push the handle back and never pull it.
-//! - Readings ([`teleop_shared::hw::HandleSensor`]) are quantised to the encoder
-//!   resolutions; `clutch` is the foot pedal, `operator_present` the operator's hand, both
+//! - Readings ([`teleop_hw::HandleSensor`]) are quantised to the encoder
+//!   resolutions; `engaged` is the foot pedal, `operator_present` the operator's hand, both
 //!   set through [`DeviceInputs`] by whoever plays the operator.
-//! - [`teleop_shared::hw::ForceActuator::apply_force`] refuses non-finite forces with a
+//! - [`teleop_hw::ForceActuator::apply_force`] refuses non-finite forces with a
 //!   `DeviceError` and leaves the device untouched.
 //! - Frame (all devices): origin at the workspace centre, x towards the operator, y to the
 //!   right, z up.

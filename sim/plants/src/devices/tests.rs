@@ -2,7 +2,7 @@
 //! latching, quantisation, friction, determinism.
 
 use nalgebra::Vector3;
-use teleop_shared::hw::{ForceActuator, HandleSensor};
+use teleop_hw::{ForceActuator, HandleSensor};
 
 use super::*;
 
@@ -185,7 +185,7 @@ fn refused_commands_and_missing_capabilities() {
         gripper: 0.5,
     });
     let r = s.read_handle(0).unwrap();
-    assert!(r.clutch && r.operator_present);
+    assert!(r.engaged && r.operator_present);
     assert_eq!(
         s.buttons(),
         [true, false],

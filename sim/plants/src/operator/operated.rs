@@ -4,7 +4,9 @@
 //! of the closed loop (device, hand, and whatever the master renders).
 
 use nalgebra::Vector3;
-use teleop_shared::hw::{DeviceError, ForceActuator, HandleSensor, HandleState};
+use teleop_hw::{
+    DeviceError, DeviceState, ForceActuator, HandleSensor, HandleState, Lifecycle, LifecycleLatch,
+};
 
 use super::hand::Operator;
 use super::intent::IntentSample;
@@ -16,6 +18,7 @@ pub struct OperatedDevice {
     device: HapticDevice,
     operator: Operator,
     start_ns: Option<u64>,
+    life: LifecycleLatch,
 }
 
 impl OperatedDevice {
@@ -25,6 +28,7 @@ impl OperatedDevice {
             device,
             operator,
             start_ns: None,
+            life: LifecycleLatch::new(DeviceState::Enabled),
         }
     }
 
@@ -76,11 +80,31 @@ impl ForceActuator for OperatedDevice {
         if force.iter().all(|f| f.is_finite()) {
             self.advance(now_ns);
         }
+        self.life.check("haptic device")?;
         self.device.apply_force(force, now_ns)
     }
 
     fn max_force_n(&self) -> f64 {
         self.device.max_force_n()
+    }
+}
+
+impl Lifecycle for OperatedDevice {
+    fn enable(&mut self, now_ns: u64) -> Result<(), DeviceError> {
+        self.advance(now_ns);
+        self.life.enable();
+        Ok(())
+    }
+
+    fn estop(&mut self, now_ns: u64) {
+        // The motors stop rendering at once; the hand stays on the handle.
+        self.advance(now_ns);
+        let _ = self.device.apply_force(Vector3::zeros(), now_ns);
+        self.life.estop();
+    }
+
+    fn state(&self) -> DeviceState {
+        self.life.state()
     }
 }
 
@@ -187,13 +211,13 @@ mod tests {
         let mut d = operated(DeviceSpec::phantom_omni(), Intent::Sequence(seq));
         let r = d.read_handle(0).unwrap();
         assert!(
-            !r.clutch && r.operator_present,
+            !r.engaged && r.operator_present,
             "inputs are set from the first call"
         );
-        assert!(!d.read_handle(150 * MS).unwrap().clutch);
-        assert!(d.read_handle(300 * MS).unwrap().clutch);
+        assert!(!d.read_handle(150 * MS).unwrap().engaged);
+        assert!(d.read_handle(300 * MS).unwrap().engaged);
         let r = d.read_handle(1500 * MS).unwrap();
-        assert!(!r.clutch && !r.operator_present);
+        assert!(!r.engaged && !r.operator_present);
         assert_eq!(d.device().hand_load().mass_kg, 0.0);
     }
 

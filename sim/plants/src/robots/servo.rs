@@ -11,12 +11,12 @@
 //! pose is the chain's forward kinematics, its linear velocity the top of `J(q) q̇`.
 
 use serde::{Deserialize, Serialize};
-use teleop_shared::hw::{
-    DeviceError, JointPositionActuator, JointState, JointStateSensor, ToolPoseSensor, ToolState,
+use teleop_hw::{
+    DeviceError, DeviceErrorKind, JointPositionActuator, JointState, JointStateSensor,
+    ToolPoseSensor, ToolState,
 };
+use teleop_kinematics::{RobotModel, SerialChain};
 
-use super::catalog::RobotModel;
-use super::chain::{iso_from, SerialChain};
 use crate::integrate::Stepper;
 
 fn d_bandwidth() -> f64 {
@@ -203,11 +203,8 @@ impl SimulatedRobot {
         }
     }
 
-    fn error(&self, reason: String) -> DeviceError {
-        DeviceError {
-            device: format!("{} (simulated)", self.chain.name),
-            reason,
-        }
+    fn error(&self, kind: DeviceErrorKind, reason: String) -> DeviceError {
+        DeviceError::new(format!("{} (simulated)", self.chain.name), kind, reason)
     }
 }
 
@@ -223,9 +220,10 @@ impl JointStateSensor for SimulatedRobot {
 
 impl JointPositionActuator for SimulatedRobot {
     fn command_joints(&mut self, target: &[f64], now_ns: u64) -> Result<(), DeviceError> {
-        self.chain
-            .check_joint_vector(target)
-            .map_err(|e| self.error(format!("refused joint command: {e}")))?;
+        self.chain.check_joint_vector(target).map_err(|e| {
+            let reason = format!("refused joint command: {e}");
+            self.error(DeviceErrorKind::OutOfRange, reason)
+        })?;
         self.advance(now_ns);
         self.target = self.chain.clamp_to_limits(target);
         Ok(())
@@ -239,7 +237,7 @@ impl ToolPoseSensor for SimulatedRobot {
         let twist =
             self.chain.jacobian_from(&poses) * nalgebra::DVector::from_column_slice(&self.qd);
         Ok(ToolState {
-            pose: iso_from(&poses.tool),
+            pose: poses.tool,
             linear_velocity: twist.fixed_rows::<3>(0).into_owned(),
         })
     }
@@ -248,7 +246,7 @@ impl ToolPoseSensor for SimulatedRobot {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robots::lwr4::{lwr4_home, lwr4_plus};
+    use teleop_kinematics::{lwr4_home, lwr4_plus};
 
     const MS: u64 = 1_000_000;
 
@@ -256,17 +254,17 @@ mod tests {
         SimulatedRobot::new(lwr4_plus(), lwr4_home(), JointServoConfig::default()).unwrap()
     }
 
+    fn speed_limits(r: &SimulatedRobot) -> Vec<f64> {
+        let joints = &r.chain().joints;
+        joints.iter().map(|j| j.limits.max_velocity).collect()
+    }
+
     #[test]
     fn servo_reaches_the_target_without_exceeding_speed_limits() {
         let mut r = lwr();
         let goal = [0.5, -0.3, 0.8, 1.0, -0.5, 0.4, 1.2];
         r.command_joints(&goal, 0).unwrap();
-        let vmax: Vec<f64> = r
-            .chain()
-            .joints
-            .iter()
-            .map(|j| j.limits.max_velocity)
-            .collect();
+        let vmax = speed_limits(&r);
         let (mut prev, mut fastest) = (lwr4_home(), vec![0.0f64; 7]);
         for k in 1..=3000u64 {
             let s = r.read_joints(k * MS).unwrap();
@@ -326,6 +324,7 @@ mod tests {
             e.device.contains("LWR4+") && e.reason.contains("expected 7"),
             "{e}"
         );
+        assert_eq!(e.kind, DeviceErrorKind::OutOfRange);
         let e = r
             .command_joints(&[0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0, 0.0], 0)
             .unwrap_err();
@@ -349,7 +348,7 @@ mod tests {
         let a = r.read_tool(99 * MS).unwrap();
         let mid = r.read_tool(100 * MS).unwrap();
         let fk = r.chain().tool_pose(r.positions());
-        assert!((mid.pose.position - fk.translation.vector).norm() < 1e-12);
+        assert!((mid.pose.position - fk.position).norm() < 1e-12);
         assert!(mid.pose.rotation.angle_to(&fk.rotation) < 1e-12);
         let b = r.read_tool(101 * MS).unwrap();
         let fd = (b.pose.position - a.pose.position) / 2e-3;

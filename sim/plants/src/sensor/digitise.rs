@@ -6,7 +6,7 @@
 //! value continuous (only clipped).
 
 use nalgebra::Vector3;
-use teleop_shared::hw::WrenchReading;
+use teleop_hw::SensorWrench;
 
 use super::params::SensorParams;
 
@@ -31,7 +31,7 @@ fn vector(v: &Vector3<f64>, q: f64, range: f64, sat: &mut bool) -> Vector3<f64> 
 }
 
 /// The wrench as the sensor outputs it, and whether any axis saturated.
-pub fn digitise(w: &WrenchReading, p: &SensorParams) -> (WrenchReading, bool) {
+pub fn digitise(w: &SensorWrench, p: &SensorParams) -> (SensorWrench, bool) {
     let mut sat = false;
     let force = vector(&w.force, p.force_resolution_n, p.force_range_n, &mut sat);
     let torque = vector(
@@ -40,7 +40,7 @@ pub fn digitise(w: &WrenchReading, p: &SensorParams) -> (WrenchReading, bool) {
         p.torque_range_nm,
         &mut sat,
     );
-    (WrenchReading { force, torque }, sat)
+    (SensorWrench::new(force, torque), sat)
 }
 
 #[cfg(test)]
@@ -73,10 +73,7 @@ mod tests {
     #[test]
     fn digitise_clips_each_axis_at_its_range() {
         let p = SensorParams::default();
-        let w = WrenchReading {
-            force: Vector3::new(100.0, -40.0, 1.0),
-            torque: Vector3::new(0.0, 0.7, -0.2),
-        };
+        let w = SensorWrench::new(Vector3::new(100.0, -40.0, 1.0), Vector3::new(0.0, 0.7, -0.2));
         let (d, sat) = digitise(&w, &p);
         assert!(sat);
         assert_eq!(d.force.x, 36.0);
@@ -84,10 +81,7 @@ mod tests {
         assert_eq!(d.force.z, 1.0);
         assert!((d.torque.y - 0.5).abs() < 1e-12);
         let (_, sat) = digitise(
-            &WrenchReading {
-                force: w.force * 0.1,
-                torque: w.torque * 0.1,
-            },
+            &SensorWrench::new(w.force * 0.1, w.torque * 0.1),
             &p,
         );
         assert!(!sat);

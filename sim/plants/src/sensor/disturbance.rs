@@ -14,7 +14,7 @@
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use teleop_shared::hw::WrenchReading;
+use teleop_hw::SensorWrench;
 
 use super::params::DisturbanceParams;
 
@@ -66,7 +66,7 @@ impl Disturbance {
 
     /// The error wrench (sensor frame) when gravity points along `gravity_s` in the sensor
     /// frame (normalised here; a zero vector gives `u = 0`).
-    pub fn at(&self, gravity_s: &Vector3<f64>) -> WrenchReading {
+    pub fn at(&self, gravity_s: &Vector3<f64>) -> SensorWrench {
         let n = gravity_s.norm();
         let u = if n > 1e-12 {
             gravity_s / n
@@ -75,10 +75,7 @@ impl Disturbance {
         };
         let phi = Self::basis(&u);
         let axis = |i: usize| -> f64 { self.coeffs[i].iter().zip(&phi).map(|(c, p)| c * p).sum() };
-        WrenchReading {
-            force: Vector3::new(axis(0), axis(1), axis(2)),
-            torque: Vector3::new(axis(3), axis(4), axis(5)),
-        }
+        SensorWrench::new(Vector3::new(axis(0), axis(1), axis(2)), Vector3::new(axis(3), axis(4), axis(5)))
     }
 }
 

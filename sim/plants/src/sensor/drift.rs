@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use teleop_shared::hw::WrenchReading;
+use teleop_hw::SensorWrench;
 
 use super::params::DriftParams;
 use crate::integrate::Stepper;
@@ -70,11 +70,8 @@ impl OffsetDrift {
     }
 
     /// The current drift of the offsets (sensor frame).
-    pub fn value(&self) -> WrenchReading {
-        WrenchReading {
-            force: self.force,
-            torque: self.torque,
-        }
+    pub fn value(&self) -> SensorWrench {
+        SensorWrench::new(self.force, self.torque)
     }
 
     /// Time the process has reached (ns).

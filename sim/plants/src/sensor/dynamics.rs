@@ -21,16 +21,13 @@
 //! learns it.
 
 use nalgebra::{Matrix3, Vector3};
-use teleop_shared::hw::WrenchReading;
+use teleop_hw::SensorWrench;
 
 /// (a) The tool's weight through its centre of mass: `f = m g`, `τ = c × m g` (seed 001
 /// eq. 15 form, our sign), `g` being gravity in the sensor frame.
-pub fn gravity_wrench(mass: f64, com: &Vector3<f64>, g_s: &Vector3<f64>) -> WrenchReading {
+pub fn gravity_wrench(mass: f64, com: &Vector3<f64>, g_s: &Vector3<f64>) -> SensorWrench {
     let f = g_s * mass;
-    WrenchReading {
-        force: f,
-        torque: com.cross(&f),
-    }
+    SensorWrench::new(f, com.cross(&f))
 }
 
 /// Acceleration of the centre of mass from the sensor origin's: `a_G = a_S + α × c + ω × (ω × c)`.
@@ -53,13 +50,10 @@ pub fn inertial_wrench(
     a_s: &Vector3<f64>,
     omega: &Vector3<f64>,
     alpha: &Vector3<f64>,
-) -> WrenchReading {
+) -> SensorWrench {
     let m_a_g = com_acceleration(com, a_s, omega, alpha) * mass;
     let euler = inertia * alpha + omega.cross(&(inertia * omega));
-    WrenchReading {
-        force: -m_a_g,
-        torque: -euler - com.cross(&m_a_g),
-    }
+    SensorWrench::new(-m_a_g, -euler - com.cross(&m_a_g))
 }
 
 /// (c) The interaction wrench `(f_e, τ_e)` applied at the tip `p`, moved to the sensor
@@ -68,11 +62,8 @@ pub fn interaction_wrench(
     tip: &Vector3<f64>,
     f_e: &Vector3<f64>,
     tau_e: &Vector3<f64>,
-) -> WrenchReading {
-    WrenchReading {
-        force: *f_e,
-        torque: tip.cross(f_e) + tau_e,
-    }
+) -> SensorWrench {
+    SensorWrench::new(*f_e, tip.cross(f_e) + tau_e)
 }
 
 /// Inertia about the sensor origin by the parallel-axis theorem:
@@ -82,19 +73,13 @@ pub fn inertia_about_origin(mass: f64, com: &Vector3<f64>, inertia: &Matrix3<f64
 }
 
 /// Component-wise sum of two wrenches.
-pub fn add(a: &WrenchReading, b: &WrenchReading) -> WrenchReading {
-    WrenchReading {
-        force: a.force + b.force,
-        torque: a.torque + b.torque,
-    }
+pub fn add(a: &SensorWrench, b: &SensorWrench) -> SensorWrench {
+    SensorWrench::new(a.force + b.force, a.torque + b.torque)
 }
 
 /// The zero wrench.
-pub fn zero() -> WrenchReading {
-    WrenchReading {
-        force: Vector3::zeros(),
-        torque: Vector3::zeros(),
-    }
+pub fn zero() -> SensorWrench {
+    SensorWrench::new(Vector3::zeros(), Vector3::zeros())
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use teleop_shared::hw::{DeviceError, WrenchReading, WrenchSensor};
+use teleop_hw::{DeviceError, SensedWrench, SensorWrench, WrenchSensor};
 
 use super::config::FtSensorConfig;
 use super::drift::OffsetDrift;
@@ -52,7 +52,7 @@ impl ForceTorqueSensor {
     }
 
     /// The current drift of the offsets (sensor frame).
-    pub fn drift(&self) -> WrenchReading {
+    pub fn drift(&self) -> SensorWrench {
         self.drift.value()
     }
 
@@ -63,7 +63,7 @@ impl ForceTorqueSensor {
 
     /// The reading at `now_ns` (sensor frame): drift advanced to `now_ns`, one noise sample
     /// drawn, then saturation and quantisation.
-    pub fn read(&mut self, inputs: &ReadingInputs, now_ns: u64) -> WrenchReading {
+    pub fn read(&mut self, inputs: &ReadingInputs, now_ns: u64) -> SensorWrench {
         self.drift.advance(now_ns);
         let noise = self.draw_noise();
         let (w, sat) = self.model.reading(inputs, &self.drift.value(), &noise);
@@ -73,7 +73,7 @@ impl ForceTorqueSensor {
 
     /// The truth at `now_ns`: effects (a)–(e) with the drift at `now_ns`, without noise,
     /// saturation or quantisation. Does not touch the noise stream.
-    pub fn read_noiseless(&mut self, inputs: &ReadingInputs, now_ns: u64) -> WrenchReading {
+    pub fn read_noiseless(&mut self, inputs: &ReadingInputs, now_ns: u64) -> SensorWrench {
         self.parts(inputs, now_ns).total()
     }
 
@@ -84,15 +84,12 @@ impl ForceTorqueSensor {
     }
 
     /// One white Gaussian noise sample, six draws whatever the standard deviations.
-    fn draw_noise(&mut self) -> WrenchReading {
+    fn draw_noise(&mut self) -> SensorWrench {
         let s = &self.cfg.sensor;
         let mut n = || -> f64 { StandardNormal.sample(&mut self.noise_rng) };
         let f = Vector3::new(n(), n(), n());
         let t = Vector3::new(n(), n(), n());
-        WrenchReading {
-            force: f * s.force_noise_std_n,
-            torque: t * s.torque_noise_std_nm,
-        }
+        SensorWrench::new(f * s.force_noise_std_n, t * s.torque_noise_std_nm)
     }
 }
 
@@ -128,9 +125,9 @@ impl<M: FlangeMotion> MountedSensor<M> {
 }
 
 impl<M: FlangeMotion> WrenchSensor for MountedSensor<M> {
-    fn read_wrench(&mut self, now_ns: u64) -> Result<WrenchReading, DeviceError> {
+    fn read_wrench(&mut self, now_ns: u64) -> Result<SensedWrench, DeviceError> {
         let inputs = self.motion.motion(now_ns);
-        Ok(self.sensor.read(&inputs, now_ns))
+        Ok(SensedWrench::Sensor(self.sensor.read(&inputs, now_ns)))
     }
 }
 
@@ -261,7 +258,7 @@ mod tests {
         );
     }
 
-    fn sequence(seed: u64) -> Vec<WrenchReading> {
+    fn sequence(seed: u64) -> Vec<SensorWrench> {
         let cfg = FtSensorConfig {
             seed,
             ..FtSensorConfig::default()
@@ -325,7 +322,7 @@ mod tests {
         let q = UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0);
         let mut mounted = MountedSensor::new(ideal(), move |_now| ReadingInputs::at_rest(q));
         let dev: &mut dyn WrenchSensor = &mut mounted;
-        let w = dev.read_wrench(10 * MS).unwrap();
+        let w = dev.read_wrench(10 * MS).unwrap().sensor().unwrap();
         let m = 0.3434;
         assert!((w.force.norm() - m * 9.81).abs() < 0.01, "{}", w.force);
         assert!(w.force.z > 3.0, "tool axis down: the weight loads +z_s");

@@ -26,7 +26,7 @@
 //!   its own `ChaCha8Rng` stream, the noise is drawn per reading from another, both from
 //!   [`FtSensorConfig::seed`]: the same seed and calls give the same readings, and the drift
 //!   at a time does not depend on how often the sensor was read.
-//! - **Hardware seam.** [`MountedSensor`] implements [`teleop_shared::hw::WrenchSensor`] for
+//! - **Hardware seam.** [`MountedSensor`] implements [`teleop_hw::WrenchSensor`] for
 //!   a sensor carried by anything that gives its flange state ([`FlangeMotion`], or a
 //!   closure `FnMut(u64) -> ReadingInputs`); a robot plant can also hold a
 //!   [`ForceTorqueSensor`] and call [`ForceTorqueSensor::read`] itself.

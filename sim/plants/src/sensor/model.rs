@@ -10,7 +10,7 @@
 //! then saturation and quantisation ([`super::digitise`]).
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
-use teleop_shared::hw::WrenchReading;
+use teleop_hw::SensorWrench;
 
 use super::config::FtSensorConfig;
 use super::digitise::digitise;
@@ -59,25 +59,25 @@ impl ReadingInputs {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WrenchParts {
     /// (a) Tool gravity through the true centre of mass.
-    pub gravity: WrenchReading,
+    pub gravity: SensorWrench,
     /// (b) Inertial wrench of the tool (Newton–Euler).
-    pub inertial: WrenchReading,
+    pub inertial: SensorWrench,
     /// (c) Interaction wrench moved to the sensor origin.
-    pub interaction: WrenchReading,
+    pub interaction: SensorWrench,
     /// (d) Offsets including their drift.
-    pub offset: WrenchReading,
+    pub offset: SensorWrench,
     /// (e) Orientation-dependent disturbance.
-    pub disturbance: WrenchReading,
+    pub disturbance: SensorWrench,
 }
 
 impl WrenchParts {
     /// (a) + (b) + (c): what a perfect rigid-body model of the tool would predict.
-    pub fn rigid_body(&self) -> WrenchReading {
+    pub fn rigid_body(&self) -> SensorWrench {
         add(&add(&self.gravity, &self.inertial), &self.interaction)
     }
 
     /// (a) + … + (e): the noiseless, unquantised reading.
-    pub fn total(&self) -> WrenchReading {
+    pub fn total(&self) -> SensorWrench {
         add(&add(&self.rigid_body(), &self.offset), &self.disturbance)
     }
 }
@@ -136,7 +136,7 @@ impl FtModel {
     }
 
     /// Each effect (a)–(e) of the reading, `drift` being the current drift of the offsets.
-    pub fn parts(&self, inp: &ReadingInputs, drift: &WrenchReading) -> WrenchParts {
+    pub fn parts(&self, inp: &ReadingInputs, drift: &SensorWrench) -> WrenchParts {
         let r_bs = self.sensor_in_base(&inp.flange_rotation);
         let to_s = |v: &Vector3<f64>| r_bs.inverse_transform_vector(v);
         let g_s = to_s(&self.gravity);
@@ -147,10 +147,7 @@ impl FtModel {
             to_s(&inp.angular_velocity),
             to_s(&inp.angular_acceleration),
         );
-        let offset = WrenchReading {
-            force: Vector3::from(self.sensor.force_offset_n) + drift.force,
-            torque: Vector3::from(self.sensor.torque_offset_nm) + drift.torque,
-        };
+        let offset = SensorWrench::new(Vector3::from(self.sensor.force_offset_n) + drift.force, Vector3::from(self.sensor.torque_offset_nm) + drift.torque);
         WrenchParts {
             gravity: gravity_wrench(m, &com, &g_s),
             inertial: inertial_wrench(m, &com, &self.inertia, &a, &w, &al),
@@ -165,7 +162,7 @@ impl FtModel {
     }
 
     /// The noiseless, unquantised reading (a)–(e): the truth a data set records.
-    pub fn noiseless(&self, inp: &ReadingInputs, drift: &WrenchReading) -> WrenchReading {
+    pub fn noiseless(&self, inp: &ReadingInputs, drift: &SensorWrench) -> SensorWrench {
         self.parts(inp, drift).total()
     }
 
@@ -174,9 +171,9 @@ impl FtModel {
     pub fn reading(
         &self,
         inp: &ReadingInputs,
-        drift: &WrenchReading,
-        noise: &WrenchReading,
-    ) -> (WrenchReading, bool) {
+        drift: &SensorWrench,
+        noise: &SensorWrench,
+    ) -> (SensorWrench, bool) {
         digitise(&add(&self.noiseless(inp, drift), noise), &self.sensor)
     }
 }

@@ -2,7 +2,7 @@
 //! the true distance to the tissue along its beam at a given time (the robot's pose and
 //! the tissue's geometry), so that the slave reads it as it would read a real one.
 
-use teleop_shared::hw::{DeviceError, DistanceReading, DistanceSensor};
+use teleop_hw::{DeviceError, DeviceErrorKind, DistanceReading, DistanceSensor};
 
 use super::ir_sensor::IrDistanceSensor;
 
@@ -26,10 +26,11 @@ impl<F: FnMut(u64) -> f64> DistanceSensor for MountedIrSensor<F> {
     fn read_distance(&mut self, now_ns: u64) -> Result<Option<DistanceReading>, DeviceError> {
         let d = (self.true_distance_m)(now_ns);
         if !d.is_finite() || d <= 0.0 {
-            return Err(DeviceError {
-                device: "IR distance sensor".into(),
-                reason: format!("no surface in front of the beam (true distance {d} m)"),
-            });
+            return Err(DeviceError::new(
+                "IR distance sensor",
+                DeviceErrorKind::OutOfRange,
+                format!("no surface in front of the beam (true distance {d} m)"),
+            ));
         }
         Ok(self.sensor.read(now_ns, d).map(|s| DistanceReading {
             time_ns: s.time_ns,

@@ -1,0 +1,58 @@
+//! The master's hardware registry: the `[device]` section of `master.toml` becomes a
+//! device behind the hardware-seam traits. Simulated devices are built only with the `sim`
+//! feature (on by default); a build without it refuses them with an error that names the
+//! key, so a clinical build cannot drive a simulation by accident.
+
+use teleop_shared::hw::{ForceActuator, HandleSensor, Lifecycle};
+
+use crate::config::DeviceSection;
+
+/// Everything the master site needs of its haptic device.
+pub trait MasterDevice: HandleSensor + ForceActuator + Lifecycle + Send {}
+
+impl<T: HandleSensor + ForceActuator + Lifecycle + Send> MasterDevice for T {}
+
+/// Why the device could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("[device] {key}: {reason}")]
+pub struct HardwareError {
+    /// The key at fault, under `[device]`.
+    pub key: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
+/// A device built from configuration, and whether it is simulated (announced in the
+/// site's status, so that the slave can refuse a simulated master).
+pub struct BuiltDevice {
+    /// The device.
+    pub device: Box<dyn MasterDevice>,
+    /// It is a simulation.
+    pub simulated: bool,
+}
+
+/// Builds the device of `[device]`.
+pub fn build(section: &DeviceSection) -> Result<BuiltDevice, HardwareError> {
+    #[cfg(feature = "sim")]
+    {
+        let device = crate::simulated::build(section).map_err(|(key, reason)| HardwareError {
+            key: key.to_string(),
+            reason,
+        })?;
+        Ok(BuiltDevice {
+            device,
+            simulated: true,
+        })
+    }
+    #[cfg(not(feature = "sim"))]
+    {
+        Err(HardwareError {
+            key: "kind".into(),
+            reason: teleop_shared::config::simulated_refusal(
+                "device.kind",
+                section.kind(),
+                "teleop-master",
+            ),
+        })
+    }
+}

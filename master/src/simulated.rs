@@ -1,0 +1,90 @@
+//! The master's simulated haptic devices (the `sim` feature), chosen by `[device] kind`:
+//! the simple scripted hand, or a modelled device (Sigma.7, Phantom Omni) held by a
+//! simulated operator. Both sit behind the same traits a real driver implements.
+
+use nalgebra::Vector3;
+use teleop_plants::devices::HapticDevice;
+use teleop_plants::operator::{OperatedDevice, Operator};
+use teleop_plants::scripted_hand::ScriptedHand;
+use teleop_shared::hw::{
+    DeviceError, DeviceState, ForceActuator, HandleSensor, HandleState, Lifecycle,
+};
+
+use crate::config::DeviceSection;
+use crate::hardware::MasterDevice;
+
+/// Any device the master can drive.
+#[derive(Debug)]
+pub enum Device {
+    /// The scripted hand on a simple handle.
+    Scripted(ScriptedHand),
+    /// A modelled device with an operator.
+    Haptic(Box<OperatedDevice>),
+}
+
+impl Device {
+    /// Builds the device of `section`; the section must have been validated.
+    pub fn new(section: &DeviceSection) -> Result<Device, (&'static str, String)> {
+        Ok(match section {
+            DeviceSection::ScriptedHand(c) => Device::Scripted(ScriptedHand::new(c.clone())),
+            DeviceSection::Haptic(h) => {
+                let device = HapticDevice::new(h.model.spec())?;
+                let operator = Operator::new(h.operator.clone())?;
+                Device::Haptic(Box::new(OperatedDevice::new(device, operator)))
+            }
+        })
+    }
+}
+
+/// The registry's simulated half: the device of `section`, boxed.
+pub fn build(section: &DeviceSection) -> Result<Box<dyn MasterDevice>, (&'static str, String)> {
+    Ok(Box::new(Device::new(section)?))
+}
+
+impl Lifecycle for Device {
+    fn enable(&mut self, now_ns: u64) -> Result<(), DeviceError> {
+        match self {
+            Device::Scripted(d) => d.enable(now_ns),
+            Device::Haptic(d) => d.enable(now_ns),
+        }
+    }
+
+    fn estop(&mut self, now_ns: u64) {
+        match self {
+            Device::Scripted(d) => d.estop(now_ns),
+            Device::Haptic(d) => d.estop(now_ns),
+        }
+    }
+
+    fn state(&self) -> DeviceState {
+        match self {
+            Device::Scripted(d) => d.state(),
+            Device::Haptic(d) => d.state(),
+        }
+    }
+}
+
+impl HandleSensor for Device {
+    fn read_handle(&mut self, now_ns: u64) -> Result<HandleState, DeviceError> {
+        match self {
+            Device::Scripted(d) => d.read_handle(now_ns),
+            Device::Haptic(d) => d.read_handle(now_ns),
+        }
+    }
+}
+
+impl ForceActuator for Device {
+    fn apply_force(&mut self, force: Vector3<f64>, now_ns: u64) -> Result<(), DeviceError> {
+        match self {
+            Device::Scripted(d) => d.apply_force(force, now_ns),
+            Device::Haptic(d) => d.apply_force(force, now_ns),
+        }
+    }
+
+    fn max_force_n(&self) -> f64 {
+        match self {
+            Device::Scripted(d) => d.max_force_n(),
+            Device::Haptic(d) => d.max_force_n(),
+        }
+    }
+}
