@@ -261,7 +261,8 @@ impl<L: SiteLink> SiteIo<L> {
         let mut faults = snap.faults;
         let recent = |at: Option<u64>| self.within_fault_window(at, now_ns);
         faults.set(FaultFlags::OVERRUN, recent(self.loop_mon.last_overrun_ns()));
-        faults.set(FaultFlags::SEQUENCE_JUMP, recent(self.monitor.last_jump_ns()));
+        let jump = recent(self.monitor.last_jump_ns());
+        faults.set(FaultFlags::SEQUENCE_JUMP, jump);
         SiteStatus {
             header: Header {
                 seq: self.status_seq,

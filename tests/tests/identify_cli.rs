@@ -309,3 +309,37 @@ fn a_calibration_turns_flange_orientations_into_the_sensors_for_least_squares() 
     println!("ls with the calibration: training ε̄ {mean:.4} N");
     assert!(mean < 0.2, "{mean}");
 }
+
+#[test]
+fn narx_writes_a_force_estimator_file_that_is_no_tool_model() {
+    let dir = scratch("identify-cli-narx");
+    let train = generate(
+        Kind::NeedleInsertion,
+        Part::Train,
+        Some(1500),
+        &dir.join("needle.csv"),
+    );
+    let out = dir.join("narx.json");
+    let text = ok(&identify(
+        &["--method", "narx", "--hidden", "4", "--max-iterations", "3"],
+        &[("--train", &train), ("--out", &out)],
+    ));
+    assert!(text.contains(&format!("wrote {}", out.display())), "{text}");
+    let f = json(&out);
+    assert_eq!(f["format"], "teleop-force-estimator");
+    assert_eq!(f["version"], 1);
+    assert_eq!(f["model"]["method"], "narx");
+    assert_eq!(
+        f["written_by"],
+        format!("teleop-slave {}", env!("CARGO_PKG_VERSION"))
+    );
+    let back = teleop_identify::force_estimator::ForceEstimatorFile::load(&out).unwrap();
+    assert_eq!(back.model.method(), "narx");
+    let e = teleop_identify::tool_model::ModelFile::load(&out)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("a NARX force-estimator model, not a tool-compensation model"),
+        "{e}"
+    );
+}

@@ -83,6 +83,30 @@ fn enqueue(
     }
 }
 
+/// Watches the other site's liveliness token on `key`; the atomic holds its presence.
+fn watch_presence(
+    session: &Session,
+    key: &str,
+) -> Result<(Subscriber<()>, Arc<AtomicU8>), TransportError> {
+    let presence = Arc::new(AtomicU8::new(UNKNOWN));
+    let p = presence.clone();
+    let watcher = session
+        .liveliness()
+        .declare_subscriber(key.to_string())
+        .history(true)
+        .callback(move |s: Sample| {
+            let v = if s.kind() == SampleKind::Put {
+                ALIVE
+            } else {
+                LOST
+            };
+            p.store(v, Ordering::SeqCst);
+        })
+        .wait()
+        .map_err(|e| declare_err("liveliness subscriber", key, e))?;
+    Ok((watcher, presence))
+}
+
 impl ZenohLink {
     /// Opens the session and declares everything the site needs; the receive queues admit
     /// only envelopes of the kinds in `kinds` (a [`Site`](crate::msg::Site) gives the kinds
@@ -132,22 +156,7 @@ impl ZenohLink {
         };
         let control_rx = subscribe(&keys.rx_control, &control_gate)?;
         let status_rx = subscribe(&keys.rx_status, &status_gate)?;
-        let presence = Arc::new(AtomicU8::new(UNKNOWN));
-        let p = presence.clone();
-        let watcher = session
-            .liveliness()
-            .declare_subscriber(keys.rx_alive.clone())
-            .history(true)
-            .callback(move |s: Sample| {
-                let v = if s.kind() == SampleKind::Put {
-                    ALIVE
-                } else {
-                    LOST
-                };
-                p.store(v, Ordering::SeqCst);
-            })
-            .wait()
-            .map_err(|e| declare_err("liveliness subscriber", &keys.rx_alive, e))?;
+        let (watcher, presence) = watch_presence(&session, &keys.rx_alive)?;
         subscribers.push(watcher);
         let token = session
             .liveliness()

@@ -1,6 +1,6 @@
 //! # teleop-plants — simulated hardware behind the hardware-seam traits
 //!
-//! Each plant implements the same traits of [`teleop_shared::hw`] a real driver would, and
+//! Each plant implements the same traits of [`teleop_hw`] a real driver would, and
 //! advances its own physics to the time it is given on every call, in fixed sub-steps, so
 //! that it runs identically on a virtual clock (deterministic, faster than real time) and
 //! on the real clock inside `teleop-master run` / `teleop-slave run`.
@@ -16,8 +16,13 @@
 //! - [`robots::SimulatedRobot`]: a serial robot of the `teleop-kinematics` catalogue (or
 //!   any D-H chain) moved by per-joint servos; the kinematics themselves are product code
 //!   and live in that crate, only the simulated servos are here.
+//! - [`faults::Faulty`]: any of these with scheduled read failures (driver errors of a
+//!   given kind, or non-finite readings), for the tests of every device failure mode.
+//! - [`devices`], [`operator`], [`tissue`]: modelled haptic devices, the operator's hand
+//!   and intent, tissue contact, breathing, needle and the IR distance sensor.
 
 pub mod devices;
+pub mod faults;
 pub mod instrumented;
 pub mod integrate;
 pub mod operator;

@@ -212,6 +212,25 @@ pub fn fit(
     fit_with_progress(data, hidden, seed, max_iterations, &mut |_, _, _| {})
 }
 
+/// The untrained network of `hidden` units, normalised on the training samples `train`
+/// of the inputs `x` (wrapped angles) and `forces`, its weights drawn from `seed`.
+fn initial_network(
+    (x, forces): (&[[f64; 3]], &[[f64; 3]]),
+    train: &[usize],
+    hidden: usize,
+    seed: u64,
+) -> (Shape, Mlp) {
+    let pick = |v: &[[f64; 3]]| train.iter().map(|&i| v[i]).collect::<Vec<_>>();
+    let shape = Shape {
+        inputs: 3,
+        hidden,
+        outputs: 3,
+    };
+    let input = Normaliser::from_rows(&pick(x), 3);
+    let output = Normaliser::from_rows(&pick(forces), 3);
+    (shape, Mlp::new(shape, input, output, seed))
+}
+
 /// [`fit`] on `(orientations, forces)`, telling `progress(step, max_iterations,
 /// validation_cost)` at every Levenberg–Marquardt step.
 pub fn fit_with_progress(
@@ -227,15 +246,7 @@ pub fn fit_with_progress(
     let train_angles: Vec<[f64; 3]> = train.iter().map(|&i| raw[i]).collect();
     let centres = circular_means(&train_angles);
     let x: Vec<[f64; 3]> = raw.iter().map(|a| wrapped(a, &centres)).collect();
-    let pick = |v: &[[f64; 3]], idx: &[usize]| idx.iter().map(|&i| v[i]).collect::<Vec<_>>();
-    let shape = Shape {
-        inputs: 3,
-        hidden,
-        outputs: 3,
-    };
-    let input = Normaliser::from_rows(&pick(&x, &train), 3);
-    let output = Normaliser::from_rows(&pick(forces, &train), 3);
-    let mut net = Mlp::new(shape, input, output, seed);
+    let (shape, mut net) = initial_network((&x, forces), &train, hidden, seed);
     let train_p = NetProblem::new(shape, &net, &x, forces, &train);
     let val_p = NetProblem::new(shape, &net, &x, forces, &val);
     let opts = LmOptions {

@@ -257,6 +257,6 @@ mod tests {
             axis_rmse(&p, &[[0.0; 3]; 2]),
             Err(MetricsError::NonFinite { index: 1 })
         );
-        assert!(euclidean_stats(&[], &[]).is_err());
+        assert_eq!(euclidean_stats(&[], &[]), Err(MetricsError::Empty));
     }
 }

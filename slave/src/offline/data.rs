@@ -66,6 +66,20 @@ pub struct DataTable {
     lines: Vec<usize>,
 }
 
+/// The value of a cell: a finite number, or the error naming its line and column.
+fn number(path: &Path, line: u64, (c, name): (usize, &str), cell: &str) -> Result<f64, DataError> {
+    cell.parse()
+        .ok()
+        .filter(|v: &f64| v.is_finite())
+        .ok_or_else(|| DataError::BadValue {
+            path: path.to_path_buf(),
+            line,
+            column: c + 1,
+            name: name.to_string(),
+            value: cell.to_string(),
+        })
+}
+
 impl DataTable {
     /// Reads `path`; refuses malformed lines, ragged rows and non-finite values.
     pub fn load(path: &Path) -> Result<Self, DataError> {
@@ -94,18 +108,7 @@ impl DataTable {
             let line = record.position().map_or(0, |p| p.line());
             lines.push(line as usize);
             for (c, cell) in record.iter().enumerate() {
-                let v: f64 = cell
-                    .parse()
-                    .ok()
-                    .filter(|v: &f64| v.is_finite())
-                    .ok_or_else(|| DataError::BadValue {
-                        path: path.to_path_buf(),
-                        line,
-                        column: c + 1,
-                        name: header[c].clone(),
-                        value: cell.to_string(),
-                    })?;
-                columns[c].push(v);
+                columns[c].push(number(path, line, (c, &header[c]), cell)?);
             }
         }
         if columns.first().is_none_or(|c| c.is_empty()) {

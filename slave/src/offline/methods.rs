@@ -264,8 +264,11 @@ pub fn train_with_progress(
     Ok(Trained::Tool(tool))
 }
 
-/// Seed 000's orientations (flange) and forces of the table, as arrays.
-fn orientation_force_arrays(t: &DataTable) -> Result<(Vec<[f64; 4]>, Vec<[f64; 3]>), MethodError> {
+/// Seed 000's inputs: orientations (flange, `qw..qz`) and forces, as arrays.
+type OrientationForces = (Vec<[f64; 4]>, Vec<[f64; 3]>);
+
+/// The table's [`OrientationForces`].
+fn orientation_force_arrays(t: &DataTable) -> Result<OrientationForces, MethodError> {
     let q = samples::quaternion_arrays(&samples::orientations(t, None)?);
     Ok((q, samples::arrays(&samples::forces(t)?)))
 }

@@ -152,5 +152,9 @@ fn refuses_bad_input() {
         }))
     ));
     let model = fit(&qs, &fs, 2, 0, 5).unwrap();
-    assert!(model.predict(&bad_q).is_err());
+    assert!(matches!(
+        model.predict(&bad_q),
+        Err(AnnError::Input(PairFault::NotUnitQuaternion { index: 5, norm }))
+            if (norm - 2f64.sqrt()).abs() < 1e-12
+    ));
 }

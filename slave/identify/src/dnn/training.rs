@@ -230,13 +230,14 @@ pub(super) fn train_loop(
             break;
         }
     }
+    let (best_validation_loss, best_epoch, best_params) = best;
     let report = TrainingReport {
         training_loss: tl,
         validation_loss: vl,
-        best_epoch: best.1,
-        best_validation_loss: best.0,
+        best_epoch,
+        best_validation_loss,
         training_samples: train.len(),
         validation_samples: val.len(),
     };
-    (best.2, report)
+    (best_params, report)
 }

@@ -171,10 +171,16 @@ fn the_estimator_is_the_closed_loop_sample_for_sample() {
             delays: 2
         }
     );
-    assert!(model
-        .estimator()
-        .with_initial_outputs(&[0.0, f64::NAN])
-        .is_err());
+    assert_eq!(
+        model
+            .estimator()
+            .with_initial_outputs(&[0.0, f64::NAN])
+            .unwrap_err(),
+        NarxError::InitialOutputs {
+            found: 2,
+            delays: 2
+        }
+    );
 }
 
 #[test]
@@ -320,8 +326,19 @@ fn refusals_name_what_is_wrong() {
         },
     )
     .unwrap();
-    assert!(model.predict_closed_loop(&short[1]).is_err());
-    assert!(model.predict_open_loop(&bad[0]).is_err());
+    assert_eq!(
+        model.predict_closed_loop(&short[1]),
+        Err(NarxError::CycleTooShort {
+            cycle: 0,
+            samples: 2,
+            delays: 2,
+            needed: 3
+        })
+    );
+    assert_eq!(
+        model.predict_open_loop(&bad[0]),
+        Err(NarxError::NonFinite { cycle: 0, index: 7 })
+    );
 }
 
 #[test]
