@@ -17,7 +17,7 @@ use crate::hardware::MasterDevice;
 #[derive(Debug)]
 pub enum Device {
     /// The scripted hand on a simple handle.
-    Scripted(ScriptedHand),
+    Scripted(Box<ScriptedHand>),
     /// A modelled device with an operator.
     Haptic(Box<OperatedDevice>),
 }
@@ -26,7 +26,7 @@ impl Device {
     /// Builds the device of `section`; the section must have been validated.
     pub fn new(section: &DeviceSection) -> Result<Device, (&'static str, String)> {
         Ok(match section {
-            DeviceSection::ScriptedHand(c) => Device::Scripted(ScriptedHand::new(c.clone())),
+            DeviceSection::ScriptedHand(c) => Device::Scripted(Box::new(ScriptedHand::new(c.clone()))),
             DeviceSection::Haptic(h) => {
                 let device = HapticDevice::new(h.model.spec())?;
                 let operator = Operator::new(h.operator.clone())?;

@@ -67,8 +67,10 @@ fn rows(trace: &Path) -> Vec<Row> {
 
 /// Runs 6 s with the tool at `rpy` (degrees) and the wrench source `sensor`.
 fn run(rpy: [f64; 3], sensor: SensorSection, dir: &Path) -> Vec<Row> {
-    let mut sc = Scenario::default();
-    sc.file = dir.join("scenario.toml");
+    let mut sc = Scenario {
+        file: dir.join("scenario.toml"),
+        ..Scenario::default()
+    };
     sc.session.duration_s = 6.0;
     let RobotSection::SpringWall(robot) = &mut sc.slave.robot;
     robot.start_rpy_deg = rpy;

@@ -126,7 +126,7 @@ where
 
     /// The reading as a base-frame interaction wrench: a sensor-frame one compensated for
     /// the period since the previous tick, a base-frame one as it is.
-    fn to_base(&mut self, raw: &SensedWrench, tool: &ToolState, now_ns: u64) -> BaseWrench {
+    fn base_wrench(&mut self, raw: &SensedWrench, tool: &ToolState, now_ns: u64) -> BaseWrench {
         let dt = self
             .last_ns
             .map_or(self.dt, |t| now_ns.saturating_sub(t) as f64 * 1e-9);
@@ -169,7 +169,7 @@ where
             return self.end_tick(now_ns);
         };
         let wrench = match (read_tool, raw) {
-            (Some(t), Some(r)) => Some(self.to_base(&r, &t, now_ns)),
+            (Some(t), Some(r)) => Some(self.base_wrench(&r, &t, now_ns)),
             _ => None,
         };
         let cmd = cmd.filter(|_| !self.peer_refused());

@@ -1,5 +1,6 @@
 //! Master and slave as separate processes over TCP on loopback, with real Zenoh sessions,
-//! and the failure modes of each: killed, frozen, flooded with garbage.
+//! and the failure modes of each: killed, frozen and resumed. Garbage on the command key is
+//! in `garbage.rs`, signals in `signals.rs`.
 //!
 //! The tests run one at a time (each starts two 1 kHz processes on a 2-core machine).
 
@@ -13,7 +14,8 @@ static SERIAL: Mutex<()> = Mutex::new(());
 
 const SLAVE_STATUS: &str = "teleop/default/slave/status";
 const MASTER_STATUS: &str = "teleop/default/master/status";
-/// `command_timeout_ms` / `feedback_timeout_ms` of the shipped configs.
+/// `safety.input_timeout_ms` of the shipped configs (the slave's command watchdog and the
+/// master's feedback watchdog).
 const TIMEOUT_MS: u64 = 100;
 
 fn ep(port: u16) -> String {

@@ -35,7 +35,8 @@ impl FaultFlags {
     pub const HOLDING: u32 = 1 << 2;
     /// The rendered force was saturated.
     pub const FORCE_SATURATED: u32 = 1 << 3;
-    /// The loop missed a deadline by more than a period since the previous status.
+    /// The loop missed a deadline by more than a period within the last second (or the
+    /// last status period, if longer).
     pub const OVERRUN: u32 = 1 << 4;
     /// The other site has never been seen.
     pub const WAITING_FOR_PEER: u32 = 1 << 5;

@@ -169,7 +169,8 @@ fn end_line(end: &LoopEnd) -> String {
     )
 }
 
-/// Writes a summary as pretty JSON and says where.
+/// Writes any serialisable value (a site's summary, a model, a calibration, a report) as
+/// pretty JSON, creating the parent folder, and prints where it wrote it.
 pub fn write_json<S: serde::Serialize>(path: &Path, value: &S) -> std::io::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::file::{self, ModelFileError};
+use crate::model_file::{self, ModelFileError};
 use crate::narx::NarxModel;
 use crate::tool_model::MODEL_FORMAT;
 
@@ -57,12 +57,12 @@ pub struct ForceEstimatorFile {
 }
 
 impl ForceEstimatorFile {
-    /// A file for `model` written by this build (`written_by` [`file::writer`]).
+    /// A file for `model` written by this build (`written_by` [`model_file::writer`]).
     pub fn new(model: ForceEstimatorModel, trained_on: &Path, train_rows: usize) -> Self {
         Self {
             format: FORCE_ESTIMATOR_FORMAT.into(),
             version: FORCE_ESTIMATOR_VERSION,
-            written_by: file::writer(),
+            written_by: model_file::writer(),
             trained_on: trained_on.to_path_buf(),
             train_rows,
             model,
@@ -72,7 +72,7 @@ impl ForceEstimatorFile {
     /// Reads and checks a force-estimator file; a tool-model file is refused as "a
     /// tool-compensation model, not a force estimator".
     pub fn load(path: &Path) -> Result<Self, ModelFileError> {
-        let head = file::read_head(path)?;
+        let head = model_file::read_head(path)?;
         match head.format.as_deref() {
             Some(FORCE_ESTIMATOR_FORMAT) => {}
             Some(MODEL_FORMAT) => {
@@ -80,7 +80,7 @@ impl ForceEstimatorFile {
                     "a tool-compensation model, not a force estimator (its `format` is \
                      \"{MODEL_FORMAT}\", not \"{FORCE_ESTIMATOR_FORMAT}\")"
                 );
-                return Err(file::incompatible(path, reason));
+                return Err(model_file::incompatible(path, reason));
             }
             other => {
                 let found = other.map_or("missing".into(), |f| format!("\"{f}\""));
@@ -88,16 +88,16 @@ impl ForceEstimatorFile {
                     "not a force estimator (its `format` is {found}, not \
                      \"{FORCE_ESTIMATOR_FORMAT}\")"
                 );
-                return Err(file::incompatible(path, reason));
+                return Err(model_file::incompatible(path, reason));
             }
         }
-        file::check_version(path, &head, FORCE_ESTIMATOR_VERSION)?;
-        file::parse(path, &head.text)
+        model_file::check_version(path, &head, FORCE_ESTIMATOR_VERSION)?;
+        model_file::parse(path, &head.text)
     }
 
     /// Writes the file as pretty JSON (printing nothing).
     pub fn save(&self, path: &Path) -> Result<(), ModelFileError> {
-        file::write_json(path, self)
+        model_file::write_json(path, self)
     }
 }
 

@@ -1,11 +1,12 @@
 //! Seed 003's model-based baseline (§V: "we compute the inertial parameters of the tool
-//! applying the approach presented in [9]", Khalil, Gautier & Lemoine, payload
+//! applying the approach presented in \[9\]", Khalil, Gautier & Lemoine, payload
 //! identification): the wrench a rigid payload puts on a wrist sensor is linear in its 10
 //! inertial parameters, so with the sensor's 6 offsets the 16 unknowns follow from motion
 //! data by linear least squares.
 //!
-//! **Model**, in this project's convention (the simulator's `teleop_plants::sensor::dynamics`: the wrench the
-//! tool exerts *on* the sensor, sensor frame S, torque about S). With `b = g_S − a_S`
+//! **Model**, in this project's convention (that of the simulator's
+//! `teleop_plants::sensor::dynamics`: the wrench the tool exerts *on* the sensor, sensor
+//! frame S, torque about S). With `b = g_S − a_S`
 //! (gravity minus the acceleration of the sensor origin), ω and α the angular velocity and
 //! acceleration, `h = m c` the first moment and `I_S` the inertia about S:
 //!

@@ -39,13 +39,12 @@
 //!   its file.
 //! - Figures: [`metrics`] (per-axis RMSE, seed 000 eqs. 9–10; Euclidean error statistics,
 //!   seed 003 Table I) and [`scores`] (a model's errors on a data set).
-//! - [`file`]: what the model files share (errors, writing).
+//! - [`model_file`]: what the model files share (errors, writing).
 
 pub mod ann;
 pub mod calibration;
 pub mod cf;
 pub mod dnn;
-pub mod file;
 pub mod force_estimator;
 pub mod inertial;
 pub mod linear;
@@ -53,6 +52,7 @@ pub mod lm;
 pub mod ls;
 pub mod metrics;
 pub mod mlp;
+pub mod model_file;
 pub mod narx;
 pub mod pairs;
 pub mod scores;

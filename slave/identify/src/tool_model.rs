@@ -19,6 +19,7 @@ use crate::{ann::AnnModel, dnn::DnnModel, ls::LsModel};
 
 mod file;
 
+pub use crate::model_file::ModelFileError;
 pub use file::{ModelFile, MODEL_FORMAT, MODEL_VERSION};
 
 /// Which frame the orientation a model takes is of.

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::UnitQuaternion;
 use teleop_identify::calibration::file::{self, CalibrationFile};
 use teleop_identify::calibration::{calibrate, CalibrationError, ForcePair};
-use teleop_identify::file::ModelFileError;
+use teleop_identify::model_file::ModelFileError;
 
 use super::data::{DataError, DataTable};
 use super::samples::{self, SampleError};

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use teleop_identify::file::{self, ModelFileError};
+use teleop_identify::model_file::{self, ModelFileError};
 
 use super::identify_cmd::IdentifyError;
 
@@ -19,5 +19,5 @@ pub fn saved(written: Result<(), ModelFileError>, path: &Path) -> Result<(), Ide
 
 /// Writes any serialisable value as pretty JSON (and says so).
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), IdentifyError> {
-    saved(file::write_json(path, value), path)
+    saved(model_file::write_json(path, value), path)
 }

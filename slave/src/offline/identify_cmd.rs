@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use nalgebra::UnitQuaternion;
-use teleop_identify::file::ModelFileError;
 use teleop_identify::force_estimator::ForceEstimatorFile;
+use teleop_identify::model_file::ModelFileError;
 use teleop_identify::tool_model::{ModelFile, OrientationFrame};
 use teleop_identify::Progress;
 

@@ -165,11 +165,11 @@ mod tests {
             alpha2_rad: 0.5,
         };
         assert_eq!(bad.check().unwrap_err().0, "alpha1_rad");
-        let text = serde_json::to_string(&RobotModel::Custom {
+        let custom = RobotModel::Custom {
             chain: Box::new(rcm4_arm()),
             home: None,
-        })
-        .unwrap();
-        assert!(serde_json::from_str::<RobotModel>(&text).is_ok());
+        };
+        let text = serde_json::to_string(&custom).unwrap();
+        assert_eq!(serde_json::from_str::<RobotModel>(&text).unwrap(), custom);
     }
 }

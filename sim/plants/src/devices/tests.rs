@@ -125,8 +125,8 @@ fn rendered_force_is_saturated_then_folds_back_to_the_continuous_rating() {
     s.apply_force(Vector3::new(0.0, 0.0, -100.0), 0).unwrap();
     s.apply_torque(Vector3::new(2.0, 0.0, 0.0), 0).unwrap();
     s.read_handle(MS).unwrap();
-    assert!((s.rendered_force().norm() - 20.0).abs() < 1e-12);
-    assert!((s.rendered_torque().norm() - 0.4).abs() < 1e-12);
+    assert!((s.rendered_force() - Vector3::new(0.0, 0.0, -20.0)).norm() < 1e-12);
+    assert!((s.rendered_torque() - Vector3::new(0.4, 0.0, 0.0)).norm() < 1e-12);
 }
 
 #[test]

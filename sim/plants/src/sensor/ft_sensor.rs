@@ -320,11 +320,15 @@ mod tests {
     #[test]
     fn mounted_sensor_reads_through_the_trait() {
         let q = UnitQuaternion::from_euler_angles(std::f64::consts::PI, 0.0, 0.0);
-        let mut mounted = MountedSensor::new(ideal(), move |_now| ReadingInputs::at_rest(q));
+        let sensor = ideal();
+        let r_bs = sensor.model().sensor_in_base(&q);
+        let mut mounted = MountedSensor::new(sensor, move |_now| ReadingInputs::at_rest(q));
         let dev: &mut dyn WrenchSensor = &mut mounted;
         let w = dev.read_wrench(10 * MS).unwrap().sensor().unwrap();
         let m = 0.3434;
-        assert!((w.force.norm() - m * 9.81).abs() < 0.01, "{}", w.force);
+        // The weight, pulling along −z of the base, seen in the sensor frame (as a vector).
+        let expected = r_bs.inverse() * Vector3::new(0.0, 0.0, -m * 9.81);
+        assert!((w.force - expected).norm() < 0.01, "{} vs {expected}", w.force);
         assert!(w.force.z > 3.0, "tool axis down: the weight loads +z_s");
     }
 

@@ -9,7 +9,7 @@ use nalgebra::{Quaternion, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
 use super::Calibration;
-use crate::file::{write_json, ModelFileError};
+use crate::model_file::{write_json, ModelFileError};
 
 /// The `format` field of a calibration file.
 pub const CALIBRATION_FORMAT: &str = "teleop-calibration";

@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::{OrientationFrame, ToolModel};
-use crate::file::{self, Head, ModelFileError};
 use crate::force_estimator::FORCE_ESTIMATOR_FORMAT;
+use crate::model_file::{self, Head, ModelFileError};
 
 /// The `format` field of a tool-model file.
 pub const MODEL_FORMAT: &str = "teleop-tool-model";
@@ -38,13 +38,13 @@ pub struct ModelFile {
 }
 
 impl ModelFile {
-    /// A file for `model` written by this build (`written_by` [`file::writer`], flange
+    /// A file for `model` written by this build (`written_by` [`model_file::writer`], flange
     /// orientations, no calibration: set the fields to say otherwise).
     pub fn new(model: ToolModel, trained_on: &Path, train_rows: usize) -> Self {
         Self {
             format: MODEL_FORMAT.into(),
             version: MODEL_VERSION,
-            written_by: file::writer(),
+            written_by: model_file::writer(),
             trained_on: trained_on.to_path_buf(),
             train_rows,
             orientation: OrientationFrame::Flange,
@@ -57,7 +57,7 @@ impl ModelFile {
     /// a force-estimator file (seed 002's NARX) as "a NARX force-estimator model, not a
     /// tool-compensation model", anything else as "not a tool model".
     pub fn load(path: &Path) -> Result<Self, ModelFileError> {
-        let head = file::read_head(path)?;
+        let head = model_file::read_head(path)?;
         match head.format.as_deref() {
             Some(MODEL_FORMAT) => {}
             Some(FORCE_ESTIMATOR_FORMAT) => {
@@ -66,30 +66,30 @@ impl ModelFile {
                      from other signals and cannot compensate a sensor",
                     not_a_tool_model(&head)
                 );
-                return Err(file::incompatible(path, reason));
+                return Err(model_file::incompatible(path, reason));
             }
             other => {
                 let found = other.map_or("missing".into(), |f| format!("\"{f}\""));
                 let reason =
                     format!("not a tool model (its `format` is {found}, not \"{MODEL_FORMAT}\")");
-                return Err(file::incompatible(path, reason));
+                return Err(model_file::incompatible(path, reason));
             }
         }
-        file::check_version(path, &head, MODEL_VERSION)?;
+        model_file::check_version(path, &head, MODEL_VERSION)?;
         if head.method.as_deref() == Some("narx") {
             let reason = format!(
                 "{} (written by an older build under the `format` \"{MODEL_FORMAT}\"; \
                  `teleop-slave identify --method narx` now writes \"{FORCE_ESTIMATOR_FORMAT}\")",
                 not_a_tool_model(&head)
             );
-            return Err(file::incompatible(path, reason));
+            return Err(model_file::incompatible(path, reason));
         }
-        file::parse(path, &head.text)
+        model_file::parse(path, &head.text)
     }
 
     /// Writes the file as pretty JSON (printing nothing).
     pub fn save(&self, path: &Path) -> Result<(), ModelFileError> {
-        file::write_json(path, self)
+        model_file::write_json(path, self)
     }
 }
 

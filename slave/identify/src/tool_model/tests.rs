@@ -1,9 +1,9 @@
 use std::path::Path;
 
 use super::*;
-use crate::file::ModelFileError;
 use crate::force_estimator::{ForceEstimatorFile, ForceEstimatorModel};
 use crate::inertial::MotionState;
+use crate::model_file::ModelFileError;
 use crate::testkit::{ls_model, narx_model, scratch};
 
 fn dir() -> std::path::PathBuf {
