@@ -26,7 +26,9 @@ impl Device {
     /// Builds the device of `section`; the section must have been validated.
     pub fn new(section: &DeviceSection) -> Result<Device, (&'static str, String)> {
         Ok(match section {
-            DeviceSection::ScriptedHand(c) => Device::Scripted(Box::new(ScriptedHand::new(c.clone()))),
+            DeviceSection::ScriptedHand(c) => {
+                Device::Scripted(Box::new(ScriptedHand::new(c.clone())))
+            }
             DeviceSection::Haptic(h) => {
                 let device = HapticDevice::new(h.model.spec())?;
                 let operator = Operator::new(h.operator.clone())?;

@@ -87,7 +87,11 @@ impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> 
     /// The handle, or `None` (counted) when the driver failed or returned a non-finite
     /// number.
     fn read_handle(&mut self, now_ns: u64) -> Option<HandleState> {
-        let h = self.device.read_handle(now_ns).ok().filter(handle_is_finite);
+        let h = self
+            .device
+            .read_handle(now_ns)
+            .ok()
+            .filter(handle_is_finite);
         if h.is_none() {
             self.device_errors += 1;
         }

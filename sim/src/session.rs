@@ -14,8 +14,8 @@ use teleop_shared::msg::FeedbackFlags;
 use teleop_shared::report::SiteSummary;
 use teleop_shared::time::{secs_to_ns, Clock, VirtualClock, NS_PER_S};
 use teleop_shared::transport::inproc::{self, InProcLink};
-use teleop_slave::{setup, simulated};
 use teleop_slave::site::SlaveSite;
+use teleop_slave::{setup, simulated};
 
 use crate::metrics::{Rms, SessionMetrics};
 use crate::scenario::Scenario;

@@ -97,12 +97,19 @@ fn check(rows: &[Row]) -> Result<(), TestCaseError> {
             now.env,
             now.truth
         );
-        prop_assert!(now.rendered.dot(&wall_normal) >= 0.0, "pulls into the wall: {}", now.rendered);
+        prop_assert!(
+            now.rendered.dot(&wall_normal) >= 0.0,
+            "pulls into the wall: {}",
+            now.rendered
+        );
         if now.rendered.norm() > 0.0 && (now.rendered - 0.5 * prev.env).norm() < 1e-9 {
             prop_assert!(now.rendered.dot(&wall_normal) > 0.0);
         }
     }
-    prop_assert!(pressed > 500, "the tool pressed the wall in {pressed} ticks");
+    prop_assert!(
+        pressed > 500,
+        "the tool pressed the wall in {pressed} ticks"
+    );
     let peak = rows.iter().map(|r| r.truth.norm()).fold(0.0, f64::max);
     // The hand yields to a force that pushes it away: the press stays shallow (6.2 N with
     // the tool upright; the sign-flipped loop reached 30.6 N).

@@ -3,10 +3,10 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-#[cfg(not(feature = "sim"))]
-use teleop_shared::config::SimulatedOnly;
 #[cfg(feature = "sim")]
 use teleop_plants::spring_wall::SpringWallConfig;
+#[cfg(not(feature = "sim"))]
+use teleop_shared::config::SimulatedOnly;
 use teleop_shared::config::{
     check_range, load_checked, KeyPlan, LoopSection, SafetySection, Source, Validate, ZenohSection,
 };

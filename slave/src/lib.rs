@@ -29,4 +29,3 @@ pub mod setup;
 #[cfg(feature = "sim")]
 pub mod simulated;
 pub mod site;
-

@@ -5,10 +5,10 @@ use clap::{Parser, Subcommand};
 use teleop_shared::cli::RunArgs;
 use teleop_shared::msg::Site;
 use teleop_shared::runner::{run_process, start_site};
-use teleop_slave::config::SlaveConfig;
-use teleop_slave::{hardware, setup};
 use teleop_shared::time::Clock;
+use teleop_slave::config::SlaveConfig;
 use teleop_slave::site::SlaveSite;
+use teleop_slave::{hardware, setup};
 
 #[derive(Parser)]
 #[command(

@@ -9,7 +9,7 @@ use nalgebra::UnitQuaternion;
 
 use crate::compensation::Compensator;
 use crate::config::{CompensationSection, SensorSection};
-use crate::offline::calibrate_cmd;
+use teleop_identify::calibration::load_rotation;
 use teleop_identify::tool_model::ModelFile;
 
 /// Why the slave's hardware or compensator cannot be built.
@@ -88,7 +88,7 @@ pub fn compensator(
     let r_fs = match &c.calibration {
         Some(p) => {
             let (file, fail) = named(config, "compensation.calibration", p);
-            calibrate_cmd::load_rotation(&file).map_err(|e| fail(e.to_string()))?
+            load_rotation(&file).map_err(|e| fail(e.to_string()))?
         }
         None => UnitQuaternion::identity(),
     };

@@ -12,8 +12,7 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 use teleop_shared::hw::{
-    BaseWrench, Lifecycle, SensedWrench, ToolPoseActuator, ToolPoseSensor, ToolState,
-    WrenchSensor,
+    BaseWrench, Lifecycle, SensedWrench, ToolPoseActuator, ToolPoseSensor, ToolState, WrenchSensor,
 };
 use teleop_shared::math::WirePose;
 use teleop_shared::msg::{Command, FaultFlags, Feedback, FeedbackFlags, Site, Wrench};
@@ -140,10 +139,16 @@ where
     /// The tool and the reading, each `None` (and counted) when the driver failed or
     /// returned a non-finite number.
     fn read_robot(&mut self, now_ns: u64) -> (Option<ToolState>, Option<SensedWrench>) {
-        let tool = self.robot.read_tool(now_ns).ok().filter(|t| {
-            t.pose.is_finite() && t.linear_velocity.iter().all(|v| v.is_finite())
-        });
-        let raw = self.robot.read_wrench(now_ns).ok().filter(SensedWrench::is_finite);
+        let tool = self
+            .robot
+            .read_tool(now_ns)
+            .ok()
+            .filter(|t| t.pose.is_finite() && t.linear_velocity.iter().all(|v| v.is_finite()));
+        let raw = self
+            .robot
+            .read_wrench(now_ns)
+            .ok()
+            .filter(SensedWrench::is_finite);
         self.device_errors += u64::from(tool.is_none()) + u64::from(raw.is_none());
         (tool, raw)
     }
@@ -239,7 +244,10 @@ where
             );
             faults.set(FaultFlags::DEVICE_FAULT, t.device_fault);
         } else {
-            faults.set(FaultFlags::DEVICE_FAULT, self.last_tool.is_none() && self.device_errors > 0);
+            faults.set(
+                FaultFlags::DEVICE_FAULT,
+                self.last_tool.is_none() && self.device_errors > 0,
+            );
         }
         faults.set(FaultFlags::SIMULATED_PEER_REFUSED, self.peer_refused());
         let force_n = self

@@ -67,7 +67,14 @@ fn run_with(
     out.unwrap()
 }
 
-fn run(core: &mut MasterCore, t0: u64, ms: u64, fz: f64, feed: bool, engaged: bool) -> MasterOutput {
+fn run(
+    core: &mut MasterCore,
+    t0: u64,
+    ms: u64,
+    fz: f64,
+    feed: bool,
+    engaged: bool,
+) -> MasterOutput {
     let f = fb(fz);
     run_with(core, t0, ms, feed.then_some(&f), Some(&handle(engaged)))
 }
@@ -82,7 +89,10 @@ fn scales_then_fades_in_without_a_step() {
         first.force.z
     );
     let settled = run(&mut c, 1, 20, 4.0, true, true);
-    assert!((settled.force - Vector3::new(0.0, 0.0, 2.0)).norm() < 1e-12, "α_F · 4 N = 2 N");
+    assert!(
+        (settled.force - Vector3::new(0.0, 0.0, 2.0)).norm() < 1e-12,
+        "α_F · 4 N = 2 N"
+    );
     assert_eq!(settled.twist.linear, [0.1, 0.0, 0.0]);
     assert!(settled.flags.follow());
 }
@@ -92,7 +102,11 @@ fn saturates_large_forces_along_their_direction() {
     let mut c = MasterCore::new(cfg());
     let f = fb_vec(Vector3::new(30.0, -40.0, 0.0), FeedbackFlags::default());
     let out = run_with(&mut c, 0, 30, Some(&f), Some(&handle(true)));
-    assert!((out.force - Vector3::new(1.8, -2.4, 0.0)).norm() < 1e-12, "{}", out.force);
+    assert!(
+        (out.force - Vector3::new(1.8, -2.4, 0.0)).norm() < 1e-12,
+        "{}",
+        out.force
+    );
     assert!(out.saturated);
 }
 
@@ -129,13 +143,26 @@ fn lost_peer_fades_at_once_and_reaches_zero_within_the_fade_time() {
             now_ns: (30 + k) * MS,
         };
         let out = c.step(&input, 1e-3);
-        assert!(matches!(out.freshness, Freshness::Stale { .. }), "stale at once");
+        assert!(
+            matches!(out.freshness, Freshness::Stale { .. }),
+            "stale at once"
+        );
         forces.push(out.force.z);
     }
     // Long before the 30 ms timeout: decreasing every tick, zero after fade_s.
-    assert!(forces.windows(2).all(|w| w[1] < w[0] || w[1] == 0.0), "{forces:?}");
-    assert!(forces[0] < 2.0, "the fade starts on the first tick: {forces:?}");
-    assert_eq!(*forces.last().unwrap(), 0.0, "zero within fade_s: {forces:?}");
+    assert!(
+        forces.windows(2).all(|w| w[1] < w[0] || w[1] == 0.0),
+        "{forces:?}"
+    );
+    assert!(
+        forces[0] < 2.0,
+        "the fade starts on the first tick: {forces:?}"
+    );
+    assert_eq!(
+        *forces.last().unwrap(),
+        0.0,
+        "zero within fade_s: {forces:?}"
+    );
 }
 
 #[test]
@@ -152,10 +179,17 @@ fn a_slave_device_fault_fades_and_its_zero_wrench_is_never_rendered() {
     run(&mut c, 0, 30, 4.0, true, true);
     // The faulted feedback carries a zero wrench; the force fades from 2 N, it does not
     // jump to the zero (or to anything the faulted sample carries).
-    let bad = fb_vec(Vector3::new(0.0, 0.0, -50.0), FeedbackFlags(FeedbackFlags::DEVICE_FAULT));
+    let bad = fb_vec(
+        Vector3::new(0.0, 0.0, -50.0),
+        FeedbackFlags(FeedbackFlags::DEVICE_FAULT),
+    );
     let first = run_with(&mut c, 30, 1, Some(&bad), Some(&handle(true)));
     assert!(first.slave_fault);
-    assert!(first.force.z > 0.0 && first.force.z < 2.0, "{}", first.force);
+    assert!(
+        first.force.z > 0.0 && first.force.z < 2.0,
+        "{}",
+        first.force
+    );
     let faded = run_with(&mut c, 31, 10, Some(&bad), Some(&handle(true)));
     assert_eq!(faded.force, Vector3::zeros());
     // Good feedback again: the force fades back in, at the new measurement.

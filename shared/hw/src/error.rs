@@ -49,7 +49,11 @@ pub struct DeviceError {
 
 impl DeviceError {
     /// A failure of `device` of `kind`, for `reason`.
-    pub fn new(device: impl Into<String>, kind: DeviceErrorKind, reason: impl Into<String>) -> Self {
+    pub fn new(
+        device: impl Into<String>,
+        kind: DeviceErrorKind,
+        reason: impl Into<String>,
+    ) -> Self {
         Self {
             device: device.into(),
             kind,

@@ -78,7 +78,10 @@ impl<F: Frame> Wrench<F> {
 
     /// Whether every component is finite.
     pub fn is_finite(&self) -> bool {
-        self.force.iter().chain(self.torque.iter()).all(|v| v.is_finite())
+        self.force
+            .iter()
+            .chain(self.torque.iter())
+            .all(|v| v.is_finite())
     }
 }
 

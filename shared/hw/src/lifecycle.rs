@@ -97,14 +97,24 @@ mod tests {
     #[test]
     fn commands_pass_only_while_enabled() {
         let mut l = LifecycleLatch::new(DeviceState::Disabled);
-        assert_eq!(l.check("arm").unwrap_err().kind, DeviceErrorKind::NotEnabled);
+        assert_eq!(
+            l.check("arm").unwrap_err().kind,
+            DeviceErrorKind::NotEnabled
+        );
         l.enable();
         assert_eq!(l.check("arm"), Ok(()));
         l.estop();
         assert_eq!(l.check("arm").unwrap_err().kind, DeviceErrorKind::EStopped);
-        l.fault(DeviceError::new("arm", DeviceErrorKind::Timeout, "no answer"));
+        l.fault(DeviceError::new(
+            "arm",
+            DeviceErrorKind::Timeout,
+            "no answer",
+        ));
         let e = l.check("arm").unwrap_err();
-        assert_eq!((e.kind, e.reason.as_str()), (DeviceErrorKind::Timeout, "faulted: no answer"));
+        assert_eq!(
+            (e.kind, e.reason.as_str()),
+            (DeviceErrorKind::Timeout, "faulted: no answer")
+        );
         l.enable();
         assert_eq!(l.state(), DeviceState::Enabled);
     }

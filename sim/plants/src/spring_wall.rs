@@ -284,7 +284,10 @@ mod tests {
         r.command_tool(target, 0).unwrap();
         let s = r.read_tool(1000 * MS).unwrap();
         assert!((s.pose.position - target.position).norm() < 1e-4);
-        assert_eq!(r.read_wrench(1000 * MS).unwrap().base().unwrap().force, Vector3::zeros());
+        assert_eq!(
+            r.read_wrench(1000 * MS).unwrap().base().unwrap().force,
+            Vector3::zeros()
+        );
     }
 
     #[test]

@@ -105,8 +105,15 @@ fn follows_scaled_displacement_from_the_engagement_pose() {
         out = r.step(Some(cmd(0.12, true)), false);
     }
     let expected = Vector3::new(0.41, 0.0, 0.3); // 0.5 · 20 mm along the master's x
-    assert!((out.target.position - expected).norm() < 1e-9, "{}", out.target.position);
-    assert!(out.target.rotation.angle_to(&tool_rotation()) < 1e-9, "no rotation commanded");
+    assert!(
+        (out.target.position - expected).norm() < 1e-9,
+        "{}",
+        out.target.position
+    );
+    assert!(
+        out.target.rotation.angle_to(&tool_rotation()) < 1e-9,
+        "no rotation commanded"
+    );
     assert!(out.flags.has(FeedbackFlags::FOLLOWING));
 }
 
@@ -174,7 +181,10 @@ fn a_rotation_jump_is_followed_at_the_angular_speed_limit() {
         * handle_rotation();
     let out = r.step(Some(cmd_at(Vector3::zeros(), turned, true)), false);
     let moved = out.target.rotation.angle_to(&tool_rotation());
-    assert!((moved - MAX_W * 1e-3).abs() < 1e-9, "2 rad/s · 1 ms, moved {moved}");
+    assert!(
+        (moved - MAX_W * 1e-3).abs() < 1e-9,
+        "2 rad/s · 1 ms, moved {moved}"
+    );
 }
 
 #[test]
@@ -203,7 +213,11 @@ fn stale_commands_hold_and_resuming_reindexes_without_a_jump() {
     }
     assert_eq!(out.target, before);
     // Commands resume far away and turned: the robot does not jump there.
-    let far = cmd_at(Vector3::new(0.3, 0.1, 0.0), UnitQuaternion::from_euler_angles(1.0, 0.0, 0.0), true);
+    let far = cmd_at(
+        Vector3::new(0.3, 0.1, 0.0),
+        UnitQuaternion::from_euler_angles(1.0, 0.0, 0.0),
+        true,
+    );
     let resumed = r.step(Some(far), false);
     assert!(resumed.flags.has(FeedbackFlags::FOLLOWING));
     assert_pose_eq(&resumed.target, &before);
@@ -251,7 +265,10 @@ fn a_device_fault_holds_flags_and_reengages_without_a_jump() {
         out = r.step(Some(cmd(0.01 + 0.002 * k as f64, true)), false);
         assert!(out.flags.has(FeedbackFlags::HOLDING));
         assert!(out.flags.has(FeedbackFlags::DEVICE_FAULT));
-        assert_eq!(out.target, held, "commands are not followed during the fault");
+        assert_eq!(
+            out.target, held,
+            "commands are not followed during the fault"
+        );
     }
     r.device_fault = false;
     out = r.step(Some(cmd(0.2, true)), false);
@@ -265,11 +282,18 @@ fn speed_limit_and_workspace_box_apply() {
     r.step(Some(cmd(0.0, true)), false);
     let out = r.step(Some(cmd(1.0, true)), false); // 0.5 m away at once
     let want = Vector3::new(0.401, 0.0, 0.3); // 1 m/s · 1 ms along the motion
-    assert!((out.target.position - want).norm() < 1e-12, "{}", out.target.position);
+    assert!(
+        (out.target.position - want).norm() < 1e-12,
+        "{}",
+        out.target.position
+    );
     // Push up through the 0.32 m ceiling.
     let mut out = out;
     for _ in 0..200 {
-        out = r.step(Some(cmd_at(Vector3::new(0.0, 0.0, 0.2), handle_rotation(), true)), false);
+        out = r.step(
+            Some(cmd_at(Vector3::new(0.0, 0.0, 0.2), handle_rotation(), true)),
+            false,
+        );
     }
     assert!((out.target.position.z - 0.32).abs() < 1e-12);
     assert!(out.flags.has(FeedbackFlags::WORKSPACE_LIMIT));

@@ -66,6 +66,15 @@ pub struct DataTable {
     lines: Vec<usize>,
 }
 
+/// The error of a malformed line of `path`.
+fn malformed(path: &Path) -> impl Fn(csv::Error) -> DataError + '_ {
+    move |e| DataError::Malformed {
+        path: path.to_path_buf(),
+        line: e.position().map_or(1, |p| p.line()),
+        reason: e.to_string(),
+    }
+}
+
 /// The value of a cell: a finite number, or the error naming its line and column.
 fn number(path: &Path, line: u64, (c, name): (usize, &str), cell: &str) -> Result<f64, DataError> {
     cell.parse()
@@ -90,21 +99,17 @@ impl DataTable {
         let mut reader = csv::ReaderBuilder::new()
             .trim(csv::Trim::All)
             .from_reader(file);
-        let malformed = |e: csv::Error| DataError::Malformed {
-            path: path.to_path_buf(),
-            line: e.position().map_or(1, |p| p.line()),
-            reason: e.to_string(),
-        };
+        let malformed = malformed(path);
         let header: Vec<String> = reader
             .headers()
-            .map_err(malformed)?
+            .map_err(&malformed)?
             .iter()
             .map(String::from)
             .collect();
         let mut columns = vec![Vec::new(); header.len()];
         let mut lines = Vec::new();
         for record in reader.records() {
-            let record = record.map_err(malformed)?;
+            let record = record.map_err(&malformed)?;
             let line = record.position().map_or(0, |p| p.line());
             lines.push(line as usize);
             for (c, cell) in record.iter().enumerate() {

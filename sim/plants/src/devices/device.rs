@@ -21,8 +21,8 @@
 //! (no drift).
 
 use nalgebra::{UnitQuaternion, Vector3};
-use teleop_hw::{DeviceError, DeviceErrorKind, ForceActuator, HandleSensor, HandleState};
 use teleop_hw::{clamp_norm, Iso};
+use teleop_hw::{DeviceError, DeviceErrorKind, ForceActuator, HandleSensor, HandleState};
 
 use super::limits::{coulomb_gain, joint_stop, Thermal};
 use super::spec::DeviceSpec;

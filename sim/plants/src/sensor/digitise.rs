@@ -73,17 +73,17 @@ mod tests {
     #[test]
     fn digitise_clips_each_axis_at_its_range() {
         let p = SensorParams::default();
-        let w = SensorWrench::new(Vector3::new(100.0, -40.0, 1.0), Vector3::new(0.0, 0.7, -0.2));
+        let w = SensorWrench::new(
+            Vector3::new(100.0, -40.0, 1.0),
+            Vector3::new(0.0, 0.7, -0.2),
+        );
         let (d, sat) = digitise(&w, &p);
         assert!(sat);
         assert_eq!(d.force.x, 36.0);
         assert_eq!(d.force.y, -36.0);
         assert_eq!(d.force.z, 1.0);
         assert!((d.torque.y - 0.5).abs() < 1e-12);
-        let (_, sat) = digitise(
-            &SensorWrench::new(w.force * 0.1, w.torque * 0.1),
-            &p,
-        );
+        let (_, sat) = digitise(&SensorWrench::new(w.force * 0.1, w.torque * 0.1), &p);
         assert!(!sat);
     }
 }

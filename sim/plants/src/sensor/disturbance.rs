@@ -75,7 +75,10 @@ impl Disturbance {
         };
         let phi = Self::basis(&u);
         let axis = |i: usize| -> f64 { self.coeffs[i].iter().zip(&phi).map(|(c, p)| c * p).sum() };
-        SensorWrench::new(Vector3::new(axis(0), axis(1), axis(2)), Vector3::new(axis(3), axis(4), axis(5)))
+        SensorWrench::new(
+            Vector3::new(axis(0), axis(1), axis(2)),
+            Vector3::new(axis(3), axis(4), axis(5)),
+        )
     }
 }
 

@@ -328,7 +328,11 @@ mod tests {
         let m = 0.3434;
         // The weight, pulling along −z of the base, seen in the sensor frame (as a vector).
         let expected = r_bs.inverse() * Vector3::new(0.0, 0.0, -m * 9.81);
-        assert!((w.force - expected).norm() < 0.01, "{} vs {expected}", w.force);
+        assert!(
+            (w.force - expected).norm() < 0.01,
+            "{} vs {expected}",
+            w.force
+        );
         assert!(w.force.z > 3.0, "tool axis down: the weight loads +z_s");
     }
 

@@ -147,7 +147,10 @@ impl FtModel {
             to_s(&inp.angular_velocity),
             to_s(&inp.angular_acceleration),
         );
-        let offset = SensorWrench::new(Vector3::from(self.sensor.force_offset_n) + drift.force, Vector3::from(self.sensor.torque_offset_nm) + drift.torque);
+        let offset = SensorWrench::new(
+            Vector3::from(self.sensor.force_offset_n) + drift.force,
+            Vector3::from(self.sensor.torque_offset_nm) + drift.torque,
+        );
         WrenchParts {
             gravity: gravity_wrench(m, &com, &g_s),
             inertial: inertial_wrench(m, &com, &self.inertia, &a, &w, &al),

@@ -230,14 +230,26 @@ pub(super) fn train_loop(
             break;
         }
     }
-    let (best_validation_loss, best_epoch, best_params) = best;
-    let report = TrainingReport {
-        training_loss: tl,
-        validation_loss: vl,
+    let (loss, epoch, params) = best;
+    (
+        params,
+        report((tl, vl), (loss, epoch), (train.len(), val.len())),
+    )
+}
+
+/// The report of a training: the losses of every epoch, the best validation loss and its
+/// epoch, and the numbers of training and validation samples.
+fn report(
+    (training_loss, validation_loss): (Vec<f64>, Vec<f64>),
+    (best_validation_loss, best_epoch): (f64, usize),
+    (training_samples, validation_samples): (usize, usize),
+) -> TrainingReport {
+    TrainingReport {
+        training_loss,
+        validation_loss,
         best_epoch,
         best_validation_loss,
-        training_samples: train.len(),
-        validation_samples: val.len(),
-    };
-    (best_params, report)
+        training_samples,
+        validation_samples,
+    }
 }

@@ -1,7 +1,9 @@
-//! Device failures at the hardware seam, provoked by [`Faulty`] around the simulated
-//! devices: a failed (or non-finite) read never becomes a value. The slave holds and flags
-//! the fault, the master fades instead of rendering a phantom force, and both re-engage
-//! without a jump when the device reads again.
+//! The sites' safety layer over an in-process link, each failure provoked:
+//! - device failures at the hardware seam, by [`Faulty`] around the simulated devices: a
+//!   failed (or non-finite) read never becomes a value. The slave holds and flags the
+//!   fault, the master fades instead of rendering a phantom force, and both re-engage
+//!   without a jump when the device reads again;
+//! - a peer that announces simulated hardware, refused by `safety.allow_simulated_peer`.
 
 use std::sync::Arc;
 
@@ -37,7 +39,10 @@ struct Rig {
 }
 
 fn sites(master_faults: Vec<FaultWindow>, slave_faults: Vec<FaultWindow>) -> Rig {
-    let sc = Scenario::default();
+    sites_in(&Scenario::default(), master_faults, slave_faults)
+}
+
+fn sites_in(sc: &Scenario, master_faults: Vec<FaultWindow>, slave_faults: Vec<FaultWindow>) -> Rig {
     let clock = VirtualClock::starting_at(NS_PER_S);
     let (lm, ls) = inproc::pair(Arc::new(clock.clone()) as Arc<dyn Clock>);
     let device = Faulty::new(Device::new(&sc.master.device).unwrap(), master_faults);
@@ -100,16 +105,25 @@ fn during(ticks: &[Tick], from: u64, to: u64) -> &[Tick] {
 /// the slave follows again from where it held.
 fn check_slave_fault(ticks: &[Tick], from: u64, to: u64) {
     let before = ticks[from as usize - 1];
-    assert!(before.following && before.rendered_z > 0.5, "pressing before: {before:?}");
+    assert!(
+        before.following && before.rendered_z > 0.5,
+        "pressing before: {before:?}"
+    );
     let fault = during(ticks, from, to);
     for (k, t) in fault.iter().enumerate() {
         assert!(t.slave_fault && t.holding, "{t:?}");
         assert_eq!(t.target, before.target, "held at {} ms", t.t_ms);
         let prev = if k == 0 { before } else { fault[k - 1] };
-        assert!(t.rendered_z <= prev.rendered_z + 1e-12, "no phantom force: {t:?} after {prev:?}");
+        assert!(
+            t.rendered_z <= prev.rendered_z + 1e-12,
+            "no phantom force: {t:?} after {prev:?}"
+        );
         assert!(t.rendered_z >= 0.0, "never pulls: {t:?}");
     }
-    assert_eq!(fault[52].rendered_z, 0.0, "faded out within 50 ms (+ one period of link)");
+    assert_eq!(
+        fault[52].rendered_z, 0.0,
+        "faded out within 50 ms (+ one period of link)"
+    );
     let after = &ticks[to as usize + 1];
     assert!(after.following && !after.slave_fault, "{after:?}");
     let step = (after.target - before.target).norm();
@@ -118,7 +132,10 @@ fn check_slave_fault(ticks: &[Tick], from: u64, to: u64) {
 
 #[test]
 fn a_failing_force_sensor_holds_the_slave_and_fades_the_master() {
-    for mode in [FaultMode::Error(DeviceErrorKind::Timeout), FaultMode::NonFinite] {
+    for mode in [
+        FaultMode::Error(DeviceErrorKind::Timeout),
+        FaultMode::NonFinite,
+    ] {
         let mut rig = sites(vec![], vec![window(FaultTarget::Wrench, 1800, 2000, mode)]);
         let ticks = run(&mut rig, 2600);
         check_slave_fault(&ticks, 1800, 2000);
@@ -129,7 +146,12 @@ fn a_failing_force_sensor_holds_the_slave_and_fades_the_master() {
 
 #[test]
 fn a_failing_tool_pose_read_holds_the_slave_at_its_last_target() {
-    let w = window(FaultTarget::Tool, 1800, 2000, FaultMode::Error(DeviceErrorKind::Fault));
+    let w = window(
+        FaultTarget::Tool,
+        1800,
+        2000,
+        FaultMode::Error(DeviceErrorKind::Fault),
+    );
     let mut rig = sites(vec![], vec![w]);
     let ticks = run(&mut rig, 2600);
     check_slave_fault(&ticks, 1800, 2000);
@@ -137,16 +159,30 @@ fn a_failing_tool_pose_read_holds_the_slave_at_its_last_target() {
 
 #[test]
 fn the_slave_status_raises_device_fault_while_it_lasts() {
-    let w = window(FaultTarget::Wrench, 1000, 3000, FaultMode::Error(DeviceErrorKind::OutOfRange));
+    let w = window(
+        FaultTarget::Wrench,
+        1000,
+        3000,
+        FaultMode::Error(DeviceErrorKind::OutOfRange),
+    );
     let mut rig = sites(vec![], vec![w]);
     run(&mut rig, 1500);
     let during = rig.slave.summary(NS_PER_S + 1500 * NS_PER_MS);
-    assert!(during.faults.contains(&"device-fault"), "{:?}", during.faults);
+    assert!(
+        during.faults.contains(&"device-fault"),
+        "{:?}",
+        during.faults
+    );
 }
 
 #[test]
 fn a_failing_handle_disengages_the_slave_and_fades_the_force() {
-    let w = window(FaultTarget::Handle, 1800, 2000, FaultMode::Error(DeviceErrorKind::Timeout));
+    let w = window(
+        FaultTarget::Handle,
+        1800,
+        2000,
+        FaultMode::Error(DeviceErrorKind::Timeout),
+    );
     let mut rig = sites(vec![w], vec![]);
     let ticks = run(&mut rig, 2600);
     let before = ticks[1799];
@@ -161,5 +197,67 @@ fn a_failing_handle_disengages_the_slave_and_fades_the_force() {
     assert_eq!(fault[51].rendered_z, 0.0, "faded out within 50 ms");
     let after = ticks[2001];
     assert!(after.following, "{after:?}");
-    assert!((after.target - before.target).norm() < 0.002, "no jump on re-engagement");
+    assert!(
+        (after.target - before.target).norm() < 0.002,
+        "no jump on re-engagement"
+    );
+}
+
+/// A slave that refuses a simulated master, with the master announcing `simulated`.
+fn refusing_slave(master_simulated: bool) -> Rig {
+    let mut sc = Scenario::default();
+    sc.slave.safety.allow_simulated_peer = false;
+    let mut rig = sites_in(&sc, vec![], vec![]);
+    let Rig {
+        master,
+        slave,
+        clock,
+    } = rig;
+    rig = Rig {
+        master: master.with_simulated(master_simulated),
+        slave: slave.with_simulated(true),
+        clock,
+    };
+    rig
+}
+
+#[test]
+fn a_slave_that_refuses_simulated_masters_never_follows_one() {
+    let mut rig = refusing_slave(true);
+    let ticks = run(&mut rig, 3000);
+    assert!(ticks.iter().all(|t| t.holding && !t.following));
+    let start = ticks[0].target;
+    assert!(
+        ticks.iter().all(|t| t.target == start),
+        "the robot never moved"
+    );
+    let s = rig.slave.summary(NS_PER_S + 3000 * NS_PER_MS);
+    assert!(
+        s.faults.contains(&"simulated-peer-refused"),
+        "{:?}",
+        s.faults
+    );
+    // The master is not refused (it allows a simulated slave), and sees the slave hold.
+    let m = rig.master.summary(NS_PER_S + 3000 * NS_PER_MS);
+    assert!(
+        !m.faults.contains(&"simulated-peer-refused"),
+        "{:?}",
+        m.faults
+    );
+}
+
+#[test]
+fn a_slave_that_refuses_simulated_masters_follows_a_real_one() {
+    let mut rig = refusing_slave(false);
+    let ticks = run(&mut rig, 3000);
+    // The master's first status (its first tick) says it is real; it engages at 0.2 s.
+    let following = ticks.iter().filter(|t| t.following).count();
+    assert!(following > 2700, "followed {following} of 3000 ticks");
+    assert!(ticks[2000].target != ticks[0].target, "the robot moved");
+    let s = rig.slave.summary(NS_PER_S + 3000 * NS_PER_MS);
+    assert!(
+        !s.faults.contains(&"simulated-peer-refused"),
+        "{:?}",
+        s.faults
+    );
 }
