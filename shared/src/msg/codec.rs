@@ -21,7 +21,7 @@
 //! who can publish on a key can compute it.
 
 use bincode::Options;
-use crc::{Crc, CRC_32_ISCSI};
+use crc::{Crc, Table, CRC_32_ISCSI};
 use serde::{de::DeserializeOwned, Serialize};
 
 use super::{Command, Feedback, SiteStatus};
@@ -44,7 +44,9 @@ pub const MAX_LEN: usize = HEADER_LEN + MAX_BODY + CRC_LEN;
 /// Largest accepted `|‖q‖ − 1|` of a quaternion on the wire.
 pub const UNIT_TOLERANCE: f64 = 1e-6;
 
-static CASTAGNOLI: Crc<u32> = Crc::<u32>::new(&CRC_32_ISCSI);
+// Slice-by-16 tables (16 KiB): about ten times the byte-wise table's speed, and the CRC
+// runs three times per sample (seal, receive gate, decode).
+static CASTAGNOLI: Crc<u32, Table<16>> = Crc::<u32, Table<16>>::new(&CRC_32_ISCSI);
 
 /// A message that travels on the wire.
 pub trait WireMessage: Serialize + DeserializeOwned {
