@@ -174,6 +174,11 @@ impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> 
         &self.device
     }
 
+    /// The link, for inspection.
+    pub fn link(&self) -> &L {
+        self.io.link()
+    }
+
     /// The end-of-run summary at `now_ns`.
     pub fn summary(&mut self, now_ns: u64) -> SiteSummary {
         let snap = self.snapshot();

@@ -333,6 +333,11 @@ impl<L: SiteLink> SiteIo<L> {
         }
     }
 
+    /// The link, for inspection.
+    pub fn link(&self) -> &L {
+        &self.link
+    }
+
     /// The other site's presence.
     pub fn presence(&self) -> Presence {
         self.link.presence()

@@ -7,11 +7,16 @@
 //! much faster than real time. [`scenario`] is its configuration file; [`metrics`] the
 //! figures it computes from the run.
 //!
+//! [`impair`] is the link impairment engine (delay, jitter, loss, duplication, corruption,
+//! outages) and the `SiteLink` decorator that puts it between the sites; a scenario's
+//! `[link]` section runs any session degraded.
+//!
 //! [`dataset`] generates the data sets shaped like the seed papers' experiments
 //! (`teleop-sim dataset <kind>`), with the true parameters of the simulated hardware
 //! written beside each, so that identification and calibration can be scored.
 
 pub mod dataset;
+pub mod impair;
 pub mod metrics;
 pub mod scenario;
 pub mod session;

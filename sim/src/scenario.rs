@@ -8,6 +8,8 @@ use teleop_shared::config::{check_range, load_checked, SafetySection, Source, Va
 use teleop_shared::error::ConfigError;
 use teleop_slave::config::{CompensationSection, MappingSection, RobotSection, SensorSection};
 
+use crate::impair::LinkSection;
+
 fn d_duration() -> f64 {
     10.0
 }
@@ -80,6 +82,9 @@ pub struct SlavePart {
 }
 
 /// A whole scenario.
+///
+/// `[link.master_to_slave]` and `[link.slave_to_master]` (see [`crate::impair`]) degrade
+/// the in-process link between the sites; without them it is ideal.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
@@ -92,6 +97,9 @@ pub struct Scenario {
     /// Slave site.
     #[serde(default)]
     pub slave: SlavePart,
+    /// The link between them.
+    #[serde(default)]
+    pub link: LinkSection,
     /// The file it was loaded from (empty when built in): files it names are relative to
     /// its directory.
     #[serde(skip)]
@@ -120,6 +128,16 @@ impl Validate for Scenario {
         self.slave.mapping.validate(src, "slave.mapping")?;
         self.slave.safety.validate(src, "slave.safety")?;
         self.slave.robot.validate(src, "slave.robot")?;
-        self.slave.compensation.validate(src, "slave.compensation")
+        self.slave
+            .compensation
+            .validate(src, "slave.compensation")?;
+        for (name, d) in [
+            ("link.master_to_slave", &self.link.master_to_slave),
+            ("link.slave_to_master", &self.link.slave_to_master),
+        ] {
+            d.check()
+                .map_err(|(k, m)| src.invalid(&format!("{name}.{k}"), m))?;
+        }
+        Ok(())
     }
 }

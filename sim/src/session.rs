@@ -17,6 +17,7 @@ use teleop_shared::transport::inproc::{self, InProcLink};
 use teleop_slave::site::SlaveSite;
 use teleop_slave::{setup, simulated};
 
+use crate::impair::{Counts, ImpairedLink};
 use crate::metrics::{Rms, SessionMetrics};
 use crate::scenario::Scenario;
 
@@ -53,6 +54,10 @@ pub struct SessionResult {
     pub master: SiteSummary,
     /// The slave site's summary.
     pub slave: SiteSummary,
+    /// What the link did to the commands (master → slave).
+    pub link_master_to_slave: Counts,
+    /// What the link did to the feedback (slave → master).
+    pub link_slave_to_master: Counts,
 }
 
 /// One row of the trace.
@@ -81,11 +86,25 @@ struct TraceRow {
     contact: u8,
 }
 
-type Master = MasterSite<Device, InProcLink>;
-type Slave = SlaveSite<InstrumentedRobot, InProcLink>;
+type Master = MasterSite<Device, ImpairedLink<InProcLink>>;
+type Slave = SlaveSite<InstrumentedRobot, ImpairedLink<InProcLink>>;
+
+/// The in-process link, each site's incoming streams impaired as `[link]` says.
+fn links(
+    sc: &Scenario,
+    clock: &VirtualClock,
+) -> (ImpairedLink<InProcLink>, ImpairedLink<InProcLink>) {
+    let clock = Arc::new(clock.clone()) as Arc<dyn Clock>;
+    let (lm, ls) = inproc::pair(clock.clone());
+    let l = &sc.link;
+    (
+        ImpairedLink::new(lm, &l.slave_to_master, l.seed, clock.clone()),
+        ImpairedLink::new(ls, &l.master_to_slave, l.seed.wrapping_add(1), clock),
+    )
+}
 
 fn build(sc: &Scenario, clock: &VirtualClock) -> Result<(Master, Slave), SessionError> {
-    let (lm, ls) = inproc::pair(Arc::new(clock.clone()) as Arc<dyn Clock>);
+    let (lm, ls) = links(sc, clock);
     let s = &sc.session;
     let device = Device::new(&sc.master.device)
         .map_err(|(field, reason)| SessionError::Device { field, reason })?;
@@ -234,6 +253,8 @@ pub fn run(sc: &Scenario, trace: Option<&Path>) -> Result<SessionResult, Session
             ticks as f64 / sc.session.rate_hz,
             started.elapsed().as_secs_f64(),
         ),
+        link_master_to_slave: slave.link().control_counts(),
+        link_slave_to_master: master.link().control_counts(),
         master: master.finish(end),
         slave: slave.finish(end),
     })
@@ -266,6 +287,15 @@ impl SessionResult {
             "sensing   compensated − true contact force: RMS {:.3} N, max {:.3} N\n",
             m.compensation_error_rms_n, m.compensation_error_max_n
         );
+        for (name, c) in [
+            ("master→slave", &self.link_master_to_slave),
+            ("slave→master", &self.link_slave_to_master),
+        ] {
+            out += &format!(
+                "link      {name}: {} offered, {} delivered; {} lost, {} partitioned, {} duplicated, {} corrupted, {} reordered\n",
+                c.offered, c.delivered, c.lost, c.partitioned, c.duplicated, c.corrupted, c.reordered
+            );
+        }
         out + &self.master.to_text() + &self.slave.to_text()
     }
 }

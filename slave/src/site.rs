@@ -262,6 +262,11 @@ where
         &self.robot
     }
 
+    /// The link, for inspection.
+    pub fn link(&self) -> &L {
+        self.io.link()
+    }
+
     /// The latest tick's tool, wrench and output.
     pub fn trace(&self) -> Option<&SlaveTrace> {
         self.last.as_ref()

@@ -54,6 +54,28 @@ struct Run {
     mask: u64,
 }
 
+impl Run {
+    /// The run with `seq` added: samples within the window of each other, in any order (a
+    /// link that reorders must not keep a stream from re-anchoring after an outage).
+    fn with(self, seq: u64) -> Run {
+        if seq > self.last {
+            Run {
+                last: seq,
+                len: self.len + 1,
+                mask: shifted(self.mask, seq - self.last) | 1,
+            }
+        } else {
+            let back = self.last - seq;
+            let bit = if back < 64 { 1 << back } else { 0 };
+            Run {
+                len: self.len + u32::from(self.mask & bit == 0 || bit == 0),
+                mask: self.mask | bit,
+                ..self
+            }
+        }
+    }
+}
+
 /// Tracks the sequence numbers of one stream in a 64-sample mask and a [`WINDOW`].
 #[derive(Debug, Clone, Default)]
 pub struct SequenceTracker {
@@ -126,11 +148,7 @@ impl SequenceTracker {
 
     fn out_of_window(&mut self, seq: u64) -> Arrival {
         let run = match self.run {
-            Some(r) if seq > r.last && seq - r.last <= WINDOW => Run {
-                last: seq,
-                len: r.len + 1,
-                mask: shifted(r.mask, seq - r.last) | 1,
-            },
+            Some(r) if seq.abs_diff(r.last) <= WINDOW => r.with(seq),
             _ => Run {
                 last: seq,
                 len: 1,
@@ -143,10 +161,16 @@ impl SequenceTracker {
             return Arrival::Jump;
         }
         self.run = None;
-        self.highest = Some(seq);
+        self.highest = Some(run.last);
         self.mask = run.mask;
         self.resyncs += 1;
-        Arrival::Resync
+        // Only the newest of the run is applied; an older one that completes it (the
+        // link reordered the run) re-anchors the stream but is late.
+        if seq == run.last {
+            Arrival::Resync
+        } else {
+            Arrival::Late
+        }
     }
 
     /// Newest sequence number seen.
@@ -309,5 +333,30 @@ mod tests {
         // that is one in 2^54 of them. Nothing near 2^62.
         assert!(t.lost() < 2 * WINDOW, "lost {}", t.lost());
         assert!(t.jumps() >= 9_990, "jumps {}", t.jumps());
+    }
+
+    #[test]
+    fn a_reordered_stream_after_a_long_outage_resynchronises_within_a_run() {
+        let mut t = SequenceTracker::new();
+        for s in 1..=5000 {
+            t.observe(s);
+        }
+        // 3 s of partition (3000 samples gone), then the stream comes back reordered by
+        // jitter: pairs swapped.
+        let back: Vec<u64> = (8001..8041)
+            .flat_map(|k| [2 * k - 8001 + 1, 2 * k - 8001])
+            .collect();
+        let arrivals: Vec<Arrival> = back.iter().map(|&s| t.observe(s)).collect();
+        let first_resync = arrivals
+            .iter()
+            .position(|a| matches!(a, Arrival::Resync | Arrival::Late));
+        assert_eq!(first_resync, Some(RESYNC_RUN as usize - 1), "{arrivals:?}");
+        assert_eq!(t.resyncs, 1);
+        // From then on the stream is in the window again: newer samples are applied.
+        let applied = arrivals[RESYNC_RUN as usize..]
+            .iter()
+            .filter(|a| matches!(a, Arrival::New { .. }))
+            .count();
+        assert!(applied >= 30, "{arrivals:?}");
     }
 }

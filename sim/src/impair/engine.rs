@@ -1,0 +1,172 @@
+//! One stream's impairment: each offered sample is lost, delayed (constant plus jitter),
+//! maybe corrupted and duplicated, and queued until its release time; outages drop all.
+//! Pure and seeded: every time is passed in.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::config::DirectionConfig;
+use super::jitter::Jitter;
+use super::loss::Loss;
+
+/// What the engine did to the samples offered so far.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+pub struct Counts {
+    /// Samples offered.
+    pub offered: u64,
+    /// Copies released (duplicates included).
+    pub delivered: u64,
+    /// Lost to the loss model.
+    pub lost: u64,
+    /// Dropped by an outage.
+    pub partitioned: u64,
+    /// Extra copies made.
+    pub duplicated: u64,
+    /// Copies with a flipped bit.
+    pub corrupted: u64,
+    /// Copies released before one offered earlier.
+    pub reordered: u64,
+}
+
+/// A sample waiting for its release time; ordered by release time, then by order of
+/// scheduling, so that equal times leave in the order they were scheduled.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]
+struct Pending {
+    release_ns: u64,
+    order: u64,
+    offered: u64,
+    payload: Vec<u8>,
+}
+
+/// The impairment of one stream in one direction.
+#[derive(Debug, Clone)]
+pub struct Impairment {
+    cfg: DirectionConfig,
+    rng: ChaCha8Rng,
+    jitter: Jitter,
+    loss: Loss,
+    queue: BinaryHeap<Reverse<Pending>>,
+    origin_ns: u64,
+    last_release_ns: u64,
+    scheduled: u64,
+    newest_released: Option<u64>,
+    counts: Counts,
+}
+
+impl Impairment {
+    /// The impairment `cfg` with its randomness from `seed`, its outage schedule counted
+    /// from `origin_ns` (the configuration must have passed [`DirectionConfig::check`]).
+    pub fn new(cfg: DirectionConfig, seed: u64, origin_ns: u64) -> Self {
+        Self {
+            jitter: Jitter::new(cfg.jitter),
+            loss: Loss::new(cfg.loss),
+            cfg,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            queue: BinaryHeap::new(),
+            origin_ns,
+            last_release_ns: 0,
+            scheduled: 0,
+            newest_released: None,
+            counts: Counts::default(),
+        }
+    }
+
+    /// Whether `now_ns` is inside an outage, and for how long it has been (s).
+    pub fn outage_age_s(&self, now_ns: u64) -> Option<f64> {
+        let t = now_ns.saturating_sub(self.origin_ns) as f64 * 1e-9;
+        self.cfg
+            .outages
+            .iter()
+            .find(|o| (o.from_s..o.to_s).contains(&t))
+            .map(|o| t - o.from_s)
+    }
+
+    /// Whether the other site's presence reads as lost at `now_ns`: an outage has lasted
+    /// longer than the lease.
+    pub fn lease_expired(&self, now_ns: u64) -> bool {
+        let lease_s = self.cfg.lease_ms * 1e-3;
+        self.outage_age_s(now_ns).is_some_and(|a| a >= lease_s)
+    }
+
+    /// Offers a sample that arrived at `now_ns`.
+    pub fn offer(&mut self, payload: Vec<u8>, now_ns: u64) {
+        self.counts.offered += 1;
+        let offered = self.counts.offered;
+        if self.outage_age_s(now_ns).is_some() {
+            self.counts.partitioned += 1;
+            return;
+        }
+        if self.loss.lose(&mut self.rng) {
+            self.counts.lost += 1;
+            return;
+        }
+        let copies = if self.rng.gen_bool(self.cfg.duplicate_percent / 100.0) {
+            self.counts.duplicated += 1;
+            2
+        } else {
+            1
+        };
+        for _ in 0..copies {
+            let mut bytes = payload.clone();
+            self.maybe_corrupt(&mut bytes);
+            let release_ns = self.release_time(now_ns);
+            self.schedule(release_ns, offered, bytes);
+        }
+    }
+
+    fn maybe_corrupt(&mut self, bytes: &mut [u8]) {
+        if bytes.is_empty() || !self.rng.gen_bool(self.cfg.corrupt_percent / 100.0) {
+            return;
+        }
+        let bit = self.rng.gen_range(0..bytes.len() * 8);
+        bytes[bit / 8] ^= 1 << (bit % 8);
+        self.counts.corrupted += 1;
+    }
+
+    /// Arrival plus the constant delay and this sample's jitter (never negative); without
+    /// reordering, never before the previous release.
+    fn release_time(&mut self, now_ns: u64) -> u64 {
+        let delay_ms = (self.cfg.delay_ms + self.jitter.next_ms(&mut self.rng)).max(0.0);
+        let mut release = now_ns + (delay_ms * 1e6).round() as u64;
+        if !self.cfg.reorder {
+            release = release.max(self.last_release_ns);
+        }
+        self.last_release_ns = self.last_release_ns.max(release);
+        release
+    }
+
+    fn schedule(&mut self, release_ns: u64, offered: u64, payload: Vec<u8>) {
+        self.scheduled += 1;
+        self.queue.push(Reverse(Pending {
+            release_ns,
+            order: self.scheduled,
+            offered,
+            payload,
+        }));
+    }
+
+    /// The next sample due at `now_ns`, with its release time.
+    pub fn poll(&mut self, now_ns: u64) -> Option<(Vec<u8>, u64)> {
+        if self.queue.peek().is_none_or(|p| p.0.release_ns > now_ns) {
+            return None;
+        }
+        let Reverse(p) = self.queue.pop()?;
+        self.counts.delivered += 1;
+        if self.newest_released.is_some_and(|n| p.offered < n) {
+            self.counts.reordered += 1;
+        }
+        self.newest_released = Some(self.newest_released.map_or(p.offered, |n| n.max(p.offered)));
+        Some((p.payload, p.release_ns))
+    }
+
+    /// What the engine did so far.
+    pub fn counts(&self) -> Counts {
+        self.counts
+    }
+}
+
+#[cfg(test)]
+mod tests;
