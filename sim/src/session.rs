@@ -292,8 +292,8 @@ impl SessionResult {
             ("slave→master", &self.link_slave_to_master),
         ] {
             out += &format!(
-                "link      {name}: {} offered, {} delivered; {} lost, {} partitioned, {} duplicated, {} corrupted, {} reordered\n",
-                c.offered, c.delivered, c.lost, c.partitioned, c.duplicated, c.corrupted, c.reordered
+                "link      {name}: {} offered, {} delivered; {} lost, {} partitioned, {} queue full, {} duplicated, {} corrupted, {} reordered\n",
+                c.offered, c.delivered, c.lost, c.partitioned, c.queue_full, c.duplicated, c.corrupted, c.reordered
             );
         }
         out + &self.master.to_text() + &self.slave.to_text()

@@ -106,6 +106,14 @@ pub struct DirectionConfig {
     /// Partitions.
     #[serde(default)]
     pub outages: Vec<Outage>,
+    /// Link rate (kbit/s, netem's `rate`): each sample occupies the link for its size over
+    /// this rate, after the one before it; none: unlimited.
+    #[serde(default)]
+    pub rate_kbit_s: Option<f64>,
+    /// Samples that may wait for the rate-limited link (netem's `limit`); one more is
+    /// dropped.
+    #[serde(default = "d_queue")]
+    pub queue_limit: usize,
     /// After this long in an outage (ms) the other site's presence reads as lost, as a
     /// Zenoh lease would expire (the sites' `zenoh.lease_ms`).
     #[serde(default = "d_lease")]
@@ -118,6 +126,9 @@ fn yes() -> bool {
 fn d_lease() -> f64 {
     500.0
 }
+fn d_queue() -> usize {
+    1000
+}
 
 impl Default for DirectionConfig {
     fn default() -> Self {
@@ -129,6 +140,8 @@ impl Default for DirectionConfig {
             duplicate_percent: 0.0,
             corrupt_percent: 0.0,
             outages: Vec::new(),
+            rate_kbit_s: None,
+            queue_limit: d_queue(),
             lease_ms: d_lease(),
         }
     }
@@ -182,6 +195,17 @@ impl DirectionConfig {
             ));
         }
         percent("duplicate_percent", self.duplicate_percent)?;
+        if let Some(r) = self.rate_kbit_s {
+            if !(r.is_finite() && r >= 1.0) {
+                return Err((
+                    "rate_kbit_s".into(),
+                    format!("must be at least 1 kbit/s, got {r}"),
+                ));
+            }
+        }
+        if self.queue_limit == 0 {
+            return Err(("queue_limit".into(), "must be at least 1".into()));
+        }
         percent("corrupt_percent", self.corrupt_percent)?;
         self.check_loss()?;
         for (i, o) in self.outages.iter().enumerate() {

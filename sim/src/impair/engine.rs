@@ -3,7 +3,7 @@
 //! Pure and seeded: every time is passed in.
 
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+use std::collections::{BinaryHeap, VecDeque};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -29,6 +29,8 @@ pub struct Counts {
     pub corrupted: u64,
     /// Copies released before one offered earlier.
     pub reordered: u64,
+    /// Dropped because the rate-limited link's queue was full.
+    pub queue_full: u64,
 }
 
 /// A sample waiting for its release time; ordered by release time, then by order of
@@ -53,6 +55,8 @@ pub struct Impairment {
     last_release_ns: u64,
     scheduled: u64,
     newest_released: Option<u64>,
+    /// When each sample waiting for (or on) the rate-limited link leaves it.
+    on_wire: VecDeque<u64>,
     counts: Counts,
 }
 
@@ -70,6 +74,7 @@ impl Impairment {
             last_release_ns: 0,
             scheduled: 0,
             newest_released: None,
+            on_wire: VecDeque::new(),
             counts: Counts::default(),
         }
     }
@@ -110,11 +115,34 @@ impl Impairment {
             1
         };
         for _ in 0..copies {
+            let Some(sent_ns) = self.serialise(payload.len(), now_ns) else {
+                self.counts.queue_full += 1;
+                continue;
+            };
             let mut bytes = payload.clone();
             self.maybe_corrupt(&mut bytes);
-            let release_ns = self.release_time(now_ns);
+            let release_ns = self.release_time(sent_ns);
             self.schedule(release_ns, offered, bytes);
         }
+    }
+
+    /// When a sample of `len` bytes offered at `now_ns` has left the rate-limited link
+    /// (queued behind the ones before it, then `8 len / rate` on the wire); `None` when the
+    /// queue is full. Without a rate, at once.
+    fn serialise(&mut self, len: usize, now_ns: u64) -> Option<u64> {
+        let Some(rate) = self.cfg.rate_kbit_s else {
+            return Some(now_ns);
+        };
+        while self.on_wire.front().is_some_and(|&t| t <= now_ns) {
+            self.on_wire.pop_front();
+        }
+        if self.on_wire.len() >= self.cfg.queue_limit {
+            return None;
+        }
+        let start = self.on_wire.back().map_or(now_ns, |&t| t.max(now_ns));
+        let done = start + (len as f64 * 8.0 / (rate * 1e3) * 1e9).round() as u64;
+        self.on_wire.push_back(done);
+        Some(done)
     }
 
     fn maybe_corrupt(&mut self, bytes: &mut [u8]) {
@@ -126,8 +154,9 @@ impl Impairment {
         self.counts.corrupted += 1;
     }
 
-    /// Arrival plus the constant delay and this sample's jitter (never negative); without
-    /// reordering, never before the previous release.
+    /// `sent_ns` (arrival, or the end of its time on a rate-limited link) plus the
+    /// constant delay and this sample's jitter (never negative); without reordering, never
+    /// before the previous release.
     fn release_time(&mut self, now_ns: u64) -> u64 {
         let delay_ms = (self.cfg.delay_ms + self.jitter.next_ms(&mut self.rng)).max(0.0);
         let mut release = now_ns + (delay_ms * 1e6).round() as u64;

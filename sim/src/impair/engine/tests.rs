@@ -263,3 +263,34 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_rate_limit_serialises_samples_and_drops_when_its_queue_is_full() {
+    // 1000-byte samples at 1 kHz are 8 Mbit/s.
+    let run_rate = |kbit: f64, limit: usize| {
+        let cfg = DirectionConfig {
+            rate_kbit_s: Some(kbit),
+            queue_limit: limit,
+            ..DirectionConfig::default()
+        };
+        let mut e = Impairment::new(cfg, 23, 0);
+        let mut first_delay = None;
+        for i in 0..2000u64 {
+            e.offer(vec![0u8; 1000], i * MS);
+            while let Some((_, at)) = e.poll(i * MS) {
+                first_delay.get_or_insert(at);
+            }
+        }
+        while e.poll(u64::MAX).is_some() {}
+        (e.counts(), first_delay)
+    };
+    // 10 Mbit/s: everything passes, each sample 0.8 ms on the wire.
+    let (c, first) = run_rate(10_000.0, 10);
+    assert_eq!((c.delivered, c.queue_full), (2000, 0));
+    assert_eq!(first, Some(800_000), "released 0.8 ms after it was offered");
+    // 4 Mbit/s: half the samples fit; the queue of 10 overflows and the rest are dropped.
+    let (c, _) = run_rate(4_000.0, 10);
+    let passed = c.delivered as f64 / 2000.0;
+    assert!((passed - 0.5).abs() < 0.01, "{c:?}");
+    assert_eq!(c.delivered + c.queue_full, 2000);
+}
