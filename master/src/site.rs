@@ -37,7 +37,6 @@ pub struct MasterSite<D, L: SiteLink> {
     dt: f64,
     device_errors: u64,
     last_handle: Option<HandleState>,
-    allow_simulated_peer: bool,
     last: Option<MasterTrace>,
 }
 
@@ -69,11 +68,11 @@ impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> 
                 period_ns,
                 max_age,
                 secs_to_ns(1.0 / status_hz),
-            ),
+            )
+            .with_allow_simulated_peer(safety.allow_simulated_peer),
             dt: 1.0 / rate_hz,
             device_errors: 0,
             last_handle: None,
-            allow_simulated_peer: safety.allow_simulated_peer,
             last: None,
         }
     }
@@ -98,12 +97,6 @@ impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> 
         h
     }
 
-    /// Whether the peer's samples are refused: it announces simulated hardware (or has not
-    /// said yet) and this site does not allow a simulated peer.
-    fn peer_refused(&self) -> bool {
-        !self.allow_simulated_peer && self.io.peer_status().is_none_or(|s| s.simulated)
-    }
-
     /// One control period at `now_ns` (for the deadline `deadline_ns`).
     pub fn step(&mut self, now_ns: u64, deadline_ns: u64) {
         self.io.begin_tick(now_ns, deadline_ns);
@@ -111,7 +104,7 @@ impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> 
         self.io.drain_status();
         let presence = self.io.presence();
         let handle = self.read_handle(now_ns);
-        let fb = fb.filter(|_| !self.peer_refused());
+        let fb = fb.filter(|_| !self.io.peer_refused());
         let input = MasterInput {
             handle: handle.as_ref(),
             feedback: fb.as_ref().map(|r| (&r.msg, r.received_ns)),
@@ -159,7 +152,7 @@ impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> 
                 t.output.freshness == Freshness::NeverSeen,
             );
         }
-        faults.set(FaultFlags::SIMULATED_PEER_REFUSED, self.peer_refused());
+        faults.set(FaultFlags::SIMULATED_PEER_REFUSED, self.io.peer_refused());
         let force_n = self.last.map_or(0.0, |t| t.output.force.norm());
         SafetySnapshot::new(faults, presence, self.core.trips(), force_n)
     }

@@ -100,6 +100,7 @@ pub struct SiteIo<L: SiteLink> {
     send_errors: u64,
     last_error: Option<String>,
     simulated: bool,
+    allow_simulated_peer: bool,
 }
 
 impl<L: SiteLink> SiteIo<L> {
@@ -127,6 +128,7 @@ impl<L: SiteLink> SiteIo<L> {
             send_errors: 0,
             last_error: None,
             simulated: false,
+            allow_simulated_peer: true,
         }
     }
 
@@ -246,6 +248,19 @@ impl<L: SiteLink> SiteIo<L> {
     pub fn with_simulated(mut self, simulated: bool) -> Self {
         self.simulated = simulated;
         self
+    }
+
+    /// Whether samples from a peer that announces simulated hardware are applied
+    /// (`safety.allow_simulated_peer`; default yes).
+    pub fn with_allow_simulated_peer(mut self, allow: bool) -> Self {
+        self.allow_simulated_peer = allow;
+        self
+    }
+
+    /// Whether the peer's samples are refused: it announces simulated hardware (or has not
+    /// said yet) and this site does not allow a simulated peer.
+    pub fn peer_refused(&self) -> bool {
+        !self.allow_simulated_peer && self.peer_status.as_ref().is_none_or(|s| s.simulated)
     }
 
     /// Whether this site drives simulated hardware (as its status says).

@@ -1,18 +1,13 @@
 //! The data sets: deterministic, shaped as documented, consistent with the truth written
 //! beside them, and generated through the command a user runs.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::scratch;
+use std::path::Path;
 use std::process::Command;
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use teleop_sim::dataset::{self, Kind, Options, Part};
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("teleop-dataset-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 const ALL: [Kind; 6] = [
     Kind::FreeMotion,

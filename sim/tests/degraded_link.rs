@@ -2,6 +2,8 @@
 //! virtual clock: the sites' own link statistics see what the link did, a partition makes
 //! the slave hold and the master fade, and nothing jumps when it heals.
 
+mod common;
+use common::scratch;
 use std::path::Path;
 
 use teleop_sim::impair::{DirectionConfig, LossConfig, Outage};
@@ -113,8 +115,7 @@ fn a_partition_holds_the_slave_fades_the_master_and_heals_without_a_jump() {
         }],
         ..DirectionConfig::default()
     };
-    let dir = std::env::temp_dir().join(format!("teleop-partition-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("partition");
     let trace = dir.join("trace.csv");
     let r: SessionResult = session::run(&scenario(cut.clone(), cut, 7.0), Some(&trace)).unwrap();
     let ticks = ticks(&trace);
@@ -163,8 +164,7 @@ fn a_partition_holds_the_slave_fades_the_master_and_heals_without_a_jump() {
 
 #[test]
 fn a_bad_link_value_is_refused_with_its_file_line_and_key() {
-    let dir = std::env::temp_dir().join(format!("teleop-badlink-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("badlink");
     let path = dir.join("bad.toml");
     let text = "[link.master_to_slave]\ndelay_ms = 20.0\n\n[link.master_to_slave.loss]\nmodel = \"bernoulli\"\npercent = 120.0\n";
     std::fs::write(&path, text).unwrap();

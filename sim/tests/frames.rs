@@ -6,6 +6,8 @@
 //! contact source, the force used to be rotated a second time by the flange orientation,
 //! so the master pulled the hand into the wall (−21.9 N measured for +21.9 N true).
 
+mod common;
+use common::scratch;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
@@ -14,13 +16,6 @@ use teleop_plants::sensor::{FtSensorConfig, SensorParams};
 use teleop_sim::scenario::Scenario;
 use teleop_sim::session;
 use teleop_slave::config::{RobotSection, SensorSection};
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("teleop-frames-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 /// A data set's hardware JSON with an ideal sensor and a light tool whose sensor frame is
 /// the flange frame, so that the rotation-only compensator is exact.

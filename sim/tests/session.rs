@@ -1,16 +1,11 @@
 //! The embedded session: deterministic, closed-loop, and the command a new user runs.
 
+mod common;
+use common::scratch;
 use std::process::Command;
 
 use teleop_sim::scenario::Scenario;
 use teleop_sim::session;
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("teleop-sim-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 #[test]
 fn the_same_scenario_gives_the_same_bytes() {

@@ -171,8 +171,7 @@ impl Compensator {
         let load = self
             .model
             .as_ref()
-            .map(|m| m.predict_load(&state, None))
-            .map(|l| SensorWrench::new(l.force, l.torque.unwrap_or_else(Vector3::zeros)));
+            .map(|m| m.predict_load(&state, None).wrench());
         let contact = match &load {
             Some(l) => *raw - *l,
             None => *raw,

@@ -58,7 +58,6 @@ pub struct SlaveSite<R, L: SiteLink> {
     last_ns: Option<u64>,
     device_errors: u64,
     last_tool: Option<ToolState>,
-    allow_simulated_peer: bool,
     last: Option<SlaveTrace>,
 }
 
@@ -95,14 +94,14 @@ where
                 period_ns,
                 max_age,
                 secs_to_ns(1.0 / status_hz),
-            ),
+            )
+            .with_allow_simulated_peer(safety.allow_simulated_peer),
             dt: 1.0 / rate_hz,
             compensator: Compensator::rotation_only(UnitQuaternion::identity()),
             contact_n: CONTACT_N,
             last_ns: None,
             device_errors: 0,
             last_tool: None,
-            allow_simulated_peer: safety.allow_simulated_peer,
             last: None,
         }
     }
@@ -153,12 +152,6 @@ where
         (tool, raw)
     }
 
-    /// Whether the peer's samples are refused: it announces simulated hardware (or has not
-    /// said yet) and this site does not allow a simulated peer.
-    fn peer_refused(&self) -> bool {
-        !self.allow_simulated_peer && self.io.peer_status().is_none_or(|s| s.simulated)
-    }
-
     /// One control period at `now_ns` (for the deadline `deadline_ns`).
     pub fn step(&mut self, now_ns: u64, deadline_ns: u64) {
         self.io.begin_tick(now_ns, deadline_ns);
@@ -177,7 +170,7 @@ where
             (Some(t), Some(r)) => Some(self.base_wrench(&r, &t, now_ns)),
             _ => None,
         };
-        let cmd = cmd.filter(|_| !self.peer_refused());
+        let cmd = cmd.filter(|_| !self.io.peer_refused());
         let input = SlaveInput {
             tool: &tool,
             device_fault: wrench.is_none(),
@@ -249,7 +242,7 @@ where
                 self.last_tool.is_none() && self.device_errors > 0,
             );
         }
-        faults.set(FaultFlags::SIMULATED_PEER_REFUSED, self.peer_refused());
+        faults.set(FaultFlags::SIMULATED_PEER_REFUSED, self.io.peer_refused());
         let force_n = self
             .last
             .and_then(|t| t.wrench)
