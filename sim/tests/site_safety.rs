@@ -87,7 +87,7 @@ fn run(rig: &mut Rig, ms: u64) -> Vec<Tick> {
                 t_ms: k,
                 rendered_z: mt.output.force.z,
                 target: st.output.target.position,
-                slave_fault: st.device_fault,
+                slave_fault: st.device_fault(),
                 holding: st.output.flags.has(FeedbackFlags::HOLDING),
                 following: st.output.flags.has(FeedbackFlags::FOLLOWING),
                 master_fault: mt.handle.is_none(),

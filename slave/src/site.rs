@@ -41,10 +41,15 @@ pub struct SlaveTrace {
     /// Interaction wrench in the base frame (what the feedback carries); `None` when the
     /// robot or the sensor could not be read.
     pub wrench: Option<BaseWrench>,
-    /// The robot or its sensor failed this tick.
-    pub device_fault: bool,
     /// Core output.
     pub output: SlaveOutput,
+}
+
+impl SlaveTrace {
+    /// The robot or its sensor failed this tick (there is no valid wrench).
+    pub fn device_fault(&self) -> bool {
+        self.wrench.is_none()
+    }
 }
 
 /// The slave site.
@@ -191,7 +196,6 @@ where
             tool,
             raw,
             wrench,
-            device_fault: wrench.is_none(),
             output: out,
         });
         self.end_tick(now_ns);
@@ -235,7 +239,7 @@ where
                 FaultFlags::WAITING_FOR_PEER,
                 t.output.freshness == Freshness::NeverSeen,
             );
-            faults.set(FaultFlags::DEVICE_FAULT, t.device_fault);
+            faults.set(FaultFlags::DEVICE_FAULT, t.device_fault());
         } else {
             faults.set(
                 FaultFlags::DEVICE_FAULT,
