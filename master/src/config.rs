@@ -14,6 +14,7 @@ use teleop_shared::config::{
     check_range, load_checked, KeyPlan, LoopSection, SafetySection, Source, Validate, ZenohSection,
 };
 use teleop_shared::error::ConfigError;
+use teleop_shared::passivity::PassivitySection;
 
 fn d_force_scale() -> f64 {
     0.5
@@ -128,6 +129,9 @@ pub struct MasterConfig {
     /// The haptic device.
     #[serde(default)]
     pub device: DeviceSection,
+    /// The passivity layer of the master port.
+    #[serde(default)]
+    pub passivity: PassivitySection,
 }
 
 impl HapticsSection {
@@ -197,6 +201,7 @@ impl Validate for MasterConfig {
         self.keys.validate(src, "keys")?;
         self.haptics.validate(src, "haptics")?;
         self.safety.validate(src, "safety")?;
-        self.device.validate(src, "device")
+        self.device.validate(src, "device")?;
+        self.passivity.validate(src, "passivity")
     }
 }

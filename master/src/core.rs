@@ -9,6 +9,12 @@
 //! the operator never feels a step. Impedance compensation and virtual fixtures join this
 //! core in later steps.
 //!
+//! Passivity (`teleop_shared::passivity`): while the gain is above zero the force then
+//! goes through the master port's passivity controller, an adaptive damper `−β v_m` that
+//! keeps the slave-to-master flow of the channel passive under delay; the feedback's
+//! `energy_in_j` is the slave's input energy it is credited with, and the command carries
+//! the master's own.
+//!
 //! Frames: `f_e` arrives in the slave robot's base frame; it is expressed in the haptic
 //! device's base frame once, here, by the configured `device_from_robot` rotation, before
 //! it is scaled and rendered.
@@ -16,7 +22,8 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use teleop_shared::hw::HandleState;
 use teleop_shared::math::clamp_norm;
-use teleop_shared::msg::{CommandFlags, Feedback, FeedbackFlags, Twist};
+use teleop_shared::msg::{CommandFlags, EnergyReport, Feedback, FeedbackFlags, Twist};
+use teleop_shared::passivity::{MasterPassivity, MasterPcInput, PassivitySection};
 use teleop_shared::safety::{Freshness, Trip, Watchdog};
 
 /// Parameters of the core.
@@ -33,6 +40,8 @@ pub struct MasterCoreConfig {
     /// Orientation of the slave robot's base frame in the device's base frame: turns the
     /// feedback's base-frame force into the frame the device renders in.
     pub device_from_robot: UnitQuaternion<f64>,
+    /// The passivity layer of the master port.
+    pub passivity: PassivitySection,
 }
 
 /// Input of one step.
@@ -65,6 +74,10 @@ pub struct MasterOutput {
     pub gain: f64,
     /// The newest feedback reported a device fault at the slave.
     pub slave_fault: bool,
+    /// Damping the passivity controller added this step (N·s/m).
+    pub damping: f64,
+    /// The master port's cumulative input energy, for the command (J).
+    pub energy_in_j: f64,
 }
 
 /// The master's control core.
@@ -76,6 +89,7 @@ pub struct MasterCore {
     slave_fault: bool,
     gain: f64,
     was_lost: bool,
+    passivity: MasterPassivity,
 }
 
 impl MasterCore {
@@ -88,6 +102,7 @@ impl MasterCore {
             slave_fault: false,
             gain: 0.0,
             was_lost: false,
+            passivity: MasterPassivity::new(cfg.passivity, cfg.force_scale, cfg.max_force_n),
         }
     }
 
@@ -123,15 +138,60 @@ impl MasterCore {
             linear: h.linear_velocity.into(),
             angular: h.angular_velocity.into(),
         });
+        let remote = input.feedback.map(|(fb, _)| fb.energy_in_j);
+        let (force, damping) = self.passivate(f * self.gain, input, remote, dt);
         MasterOutput {
-            force: f * self.gain,
+            force,
             flags,
             twist,
             freshness,
             saturated: saturated && self.gain > 0.0,
             gain: self.gain,
             slave_fault: self.slave_fault,
+            damping,
+            energy_in_j: self.passivity.input_j(),
         }
+    }
+
+    /// The force through the passivity controller while force is rendered; otherwise
+    /// only the slave's energy is taken (nothing flows, the damper does not act on a
+    /// released handle).
+    fn passivate(
+        &mut self,
+        force: Vector3<f64>,
+        input: &MasterInput<'_>,
+        remote: Option<f64>,
+        dt: f64,
+    ) -> (Vector3<f64>, f64) {
+        match input.handle {
+            Some(h) if self.gain > 0.0 => {
+                let out = self.passivity.step(
+                    &MasterPcInput {
+                        force,
+                        velocity: h.linear_velocity,
+                        remote_input_j: remote,
+                        now_ns: input.now_ns,
+                    },
+                    dt,
+                );
+                (out.force, out.damping)
+            }
+            _ => {
+                self.passivity.observe(remote, input.now_ns);
+                (force, 0.0)
+            }
+        }
+    }
+
+    /// The passivity layer's energies so far.
+    pub fn energy(&self) -> EnergyReport {
+        self.passivity.report()
+    }
+
+    /// Replaces the passivity layer (before the first step).
+    pub fn set_passivity(&mut self, section: PassivitySection) {
+        self.cfg.passivity = section;
+        self.passivity = MasterPassivity::new(section, self.cfg.force_scale, self.cfg.max_force_n);
     }
 
     /// Takes the environment force of an accepted feedback, expressed in the device

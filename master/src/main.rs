@@ -47,6 +47,7 @@ fn main() -> Result<()> {
         .with_context(|| format!("{config}: enabling the haptic device"))?;
     let (s, h) = (&cfg.site, &cfg.haptics);
     let site = MasterSite::new(device, started.link, s.rate_hz, s.status_hz, h, &cfg.safety)
+        .with_passivity(&cfg.passivity)
         .with_simulated(built.simulated);
     run_process(
         site,

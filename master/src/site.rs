@@ -19,6 +19,7 @@ use teleop_shared::transport::{Presence, SiteLink};
 use crate::config::HapticsSection;
 use crate::core::{MasterCore, MasterCoreConfig, MasterInput, MasterOutput};
 use teleop_shared::config::SafetySection;
+use teleop_shared::passivity::PassivitySection;
 
 /// What the master did in its latest tick, for traces and plots.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,6 +58,7 @@ impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> 
             fade_s: haptics.fade_ms * 1e-3,
             feedback_timeout_ns: safety.timeout_ns(),
             device_from_robot: haptics.device_from_robot(),
+            passivity: PassivitySection::default(),
         });
         let max_age = safety.max_age_ns();
         Self {
@@ -75,6 +77,13 @@ impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> 
             last_handle: None,
             last: None,
         }
+    }
+
+    /// The site with the master port's passivity layer `section` (the default is
+    /// [`PassivitySection::default`]).
+    pub fn with_passivity(mut self, section: &PassivitySection) -> Self {
+        self.core.set_passivity(*section);
+        self
     }
 
     /// Announces in the status whether this site's device is simulated.
@@ -128,6 +137,7 @@ impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> 
                 twist: out.twist,
                 flags: out.flags,
                 gripper: h.gripper,
+                energy_in_j: out.energy_in_j,
             });
         }
         self.last = Some(MasterTrace {
@@ -155,6 +165,7 @@ impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> 
         faults.set(FaultFlags::SIMULATED_PEER_REFUSED, self.io.peer_refused());
         let force_n = self.last.map_or(0.0, |t| t.output.force.norm());
         SafetySnapshot::new(faults, presence, self.core.trips(), force_n)
+            .with_energy(self.core.energy())
     }
 
     /// The latest tick's handle and output.

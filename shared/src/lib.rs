@@ -21,6 +21,8 @@
 //!   so a driver crate builds without this one).
 //! - [`site_io`]: the I/O half of a site (drain, stamp, publish, count), and [`report`],
 //!   the report lines and JSON summaries both sites print.
+//! - [`passivity`]: the time-domain passivity observers and controllers of both ports of
+//!   the channel, pure, and the energies the messages carry for them.
 //! - [`runner`]: the fixed-rate real-time loop thread that drives a site.
 
 pub mod cli;
@@ -28,6 +30,7 @@ pub mod config;
 pub mod error;
 pub mod math;
 pub mod msg;
+pub mod passivity;
 pub mod report;
 pub mod runner;
 pub mod safety;

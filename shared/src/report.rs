@@ -219,6 +219,12 @@ impl SiteSummary {
             self.send_errors,
             self.device_errors
         );
+        let e = &s.energy;
+        out += &format!(
+            "passivity in {:.4} J, out {:.4} J, credit {:.4} J, observed {:+.4} J; controller dissipated {:.4} J in {} ticks; drift {:.1} mm\n",
+            e.input_j, e.output_j, e.credit_j, e.observed_j, e.dissipated_j, e.acting_ticks,
+            1e3 * e.drift_m
+        );
         out
     }
 }
@@ -245,6 +251,7 @@ mod tests {
                 trips: 0,
                 force_n: 0.0,
                 simulated: false,
+                energy: Default::default(),
             },
             presence: Presence::Alive,
             send_errors,

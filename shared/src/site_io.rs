@@ -4,7 +4,7 @@
 //! loop statistics. It holds no control logic.
 
 use crate::msg::WireMessage;
-use crate::msg::{decode, encode, Command, Echo, FaultFlags, Feedback, Header, Site, SiteStatus};
+use crate::msg::{decode, encode, Command, Echo, EnergyReport, FaultFlags, Feedback, Header, Site, SiteStatus};
 use crate::report::{ErrorText, SiteReport, SiteSummary};
 use crate::safety::Trip;
 use crate::stats::{LinkMonitor, LoopMonitor, Verdict};
@@ -62,6 +62,8 @@ pub struct SafetySnapshot {
     pub last_trip_age_ns: Option<u64>,
     /// Force rendered (master) or measured (slave), N.
     pub force_n: f64,
+    /// The passivity layer's energies at this site's port.
+    pub energy: EnergyReport,
 }
 
 impl SafetySnapshot {
@@ -80,7 +82,13 @@ impl SafetySnapshot {
             last_trip_ns: last_trip.map(|t| t.at_ns),
             last_trip_age_ns: last_trip.map(|t| t.age_ns),
             force_n,
+            energy: EnergyReport::default(),
         }
+    }
+
+    /// The snapshot with the passivity layer's energies.
+    pub fn with_energy(self, energy: EnergyReport) -> Self {
+        Self { energy, ..self }
     }
 }
 
@@ -295,6 +303,7 @@ impl<L: SiteLink> SiteIo<L> {
             trips: snap.trips,
             force_n: snap.force_n,
             simulated: self.simulated,
+            energy: snap.energy,
         }
     }
 

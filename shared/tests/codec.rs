@@ -10,7 +10,7 @@ use teleop_shared::msg::{
     decode, encode, Command, CommandFlags, Echo, FaultFlags, Feedback, FeedbackFlags, LinkReport,
     LoopReport, Site, SiteStatus, WireMessage, WIRE_VERSION,
 };
-use teleop_shared::msg::{Header, Pose, Twist, Wrench};
+use teleop_shared::msg::{EnergyReport, Header, Pose, Twist, Wrench};
 
 fn f() -> impl Strategy<Value = f64> {
     -1e6f64..1e6
@@ -62,27 +62,30 @@ fn command() -> impl Strategy<Value = Command> {
         v3(),
         any::<u8>(),
         0.0f64..1.0,
+        f(),
     )
         .prop_map(
-            |(header, echo, pose, linear, angular, flags, gripper)| Command {
+            |(header, echo, pose, linear, angular, flags, gripper, energy_in_j)| Command {
                 header,
                 echo,
                 pose,
                 twist: Twist { linear, angular },
                 flags: CommandFlags(flags),
                 gripper,
+                energy_in_j,
             },
         )
 }
 
 fn feedback() -> impl Strategy<Value = Feedback> {
-    (header(), echo(), v3(), v3(), pose(), any::<u16>()).prop_map(
-        |(header, echo, force, torque, pose, flags)| Feedback {
+    (header(), echo(), v3(), v3(), pose(), any::<u16>(), f()).prop_map(
+        |(header, echo, force, torque, pose, flags, energy_in_j)| Feedback {
             header,
             echo,
             wrench: Wrench { force, torque },
             pose,
             flags: FeedbackFlags(flags),
+            energy_in_j,
         },
     )
 }
@@ -123,6 +126,16 @@ fn status() -> impl Strategy<Value = SiteStatus> {
             trips: n,
             force_n: x,
             simulated: master,
+            energy: EnergyReport {
+                input_j: x,
+                output_j: x * 0.5,
+                credit_j: x,
+                observed_j: -x,
+                dissipated_j: x,
+                drift_m: x,
+                acting_ticks: n,
+                restarts: n / 7,
+            },
         })
 }
 
@@ -240,6 +253,7 @@ fn sample_command() -> Command {
         twist: Twist::default(),
         flags: CommandFlags::new(true, true, false),
         gripper: 0.5,
+        energy_in_j: 1.25,
     }
 }
 
@@ -312,6 +326,7 @@ fn a_zero_quaternion_is_refused() {
         wrench: Wrench::default(),
         pose: Pose::default(),
         flags: FeedbackFlags::default(),
+        energy_in_j: 0.0,
     };
     let mut zero = fb;
     zero.pose.orientation = [0.0; 4];

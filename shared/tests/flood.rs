@@ -25,6 +25,7 @@ fn command(seq: u64) -> Command {
         twist: Twist::default(),
         flags: CommandFlags::new(false, true, false),
         gripper: 0.0,
+        energy_in_j: 0.0,
     }
 }
 

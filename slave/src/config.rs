@@ -11,6 +11,7 @@ use teleop_shared::config::{
     check_range, load_checked, KeyPlan, LoopSection, SafetySection, Source, Validate, ZenohSection,
 };
 use teleop_shared::error::ConfigError;
+use teleop_shared::passivity::PassivitySection;
 
 fn d_scale() -> f64 {
     1.0
@@ -203,6 +204,9 @@ pub struct SlaveConfig {
     /// Tool compensation.
     #[serde(default)]
     pub compensation: CompensationSection,
+    /// The passivity layer of the slave port.
+    #[serde(default)]
+    pub passivity: PassivitySection,
 }
 
 impl MappingSection {
@@ -267,6 +271,7 @@ impl Validate for SlaveConfig {
         self.mapping.validate(src, "mapping")?;
         self.safety.validate(src, "safety")?;
         self.robot.validate(src, "robot")?;
-        self.compensation.validate(src, "compensation")
+        self.compensation.validate(src, "compensation")?;
+        self.passivity.validate(src, "passivity")
     }
 }

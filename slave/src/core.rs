@@ -12,11 +12,21 @@
 //! to where the master went meanwhile. The target then moves at most `max_speed · dt` and
 //! turns at most `max_angular_speed · dt` per step, and is clamped to the workspace box.
 //! Otherwise (not engaged, stale, master lost, device fault) the target holds.
+//!
+//! Passivity (`teleop_shared::passivity`): while following, the target's velocity goes
+//! through the slave port's passivity controller, which backs the tool off along the
+//! environment force when the master-to-slave flow of the channel would deliver energy it
+//! never received (the command's `energy_in_j` is the master's input it is credited with).
+//! What it moves the target by is the drift `d`, added to the mapped position
+//! (`p_t = p_s0 + s · (p_m − p_m0) + d`) and returned towards zero by drift compensation;
+//! new anchors absorb it. While holding, nothing moves: the controller only takes the
+//! master's energy.
 
 use nalgebra::{UnitQuaternion, Vector3};
 use teleop_shared::hw::ToolState;
 use teleop_shared::math::{Iso, WirePose};
-use teleop_shared::msg::{Command, FeedbackFlags};
+use teleop_shared::msg::{Command, EnergyReport, FeedbackFlags};
+use teleop_shared::passivity::{PassivitySection, SlavePassivity, SlavePcInput};
 use teleop_shared::safety::{Freshness, Trip, Watchdog};
 
 /// Parameters of the core.
@@ -34,6 +44,8 @@ pub struct SlaveCoreConfig {
     pub workspace_max: Vector3<f64>,
     /// Command watchdog timeout (ns).
     pub command_timeout_ns: u64,
+    /// The passivity layer of the slave port.
+    pub passivity: PassivitySection,
 }
 
 /// Input of one step.
@@ -43,6 +55,9 @@ pub struct SlaveInput<'a> {
     pub tool: &'a ToolState,
     /// The robot or its sensor failed this tick: hold.
     pub device_fault: bool,
+    /// Force of the environment on the tool (N, robot base frame), measured this tick;
+    /// zero when `device_fault`.
+    pub force: Vector3<f64>,
     /// Command accepted this tick (newest), with its arrival time.
     pub command: Option<(&'a Command, u64)>,
     /// The master's liveliness token has gone.
@@ -60,6 +75,10 @@ pub struct SlaveOutput {
     pub flags: FeedbackFlags,
     /// The command watchdog's view.
     pub freshness: Freshness,
+    /// Velocity the passivity controller added this step (m/s, base frame).
+    pub correction: Vector3<f64>,
+    /// The slave port's cumulative input energy, for the feedback (J).
+    pub energy_in_j: f64,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -77,6 +96,7 @@ pub struct SlaveCore {
     anchors: Option<Anchors>,
     target: Option<Iso>,
     was_lost: bool,
+    passivity: SlavePassivity,
 }
 
 impl SlaveCore {
@@ -89,6 +109,7 @@ impl SlaveCore {
             anchors: None,
             target: None,
             was_lost: false,
+            passivity: SlavePassivity::new(cfg.passivity, cfg.motion_scale),
         }
     }
 
@@ -109,6 +130,8 @@ impl SlaveCore {
             && !input.device_fault
             && self.latest.is_some_and(|c| c.flags.follow());
         let mut flags = FeedbackFlags::default();
+        let remote = input.command.map(|(c, _)| c.energy_in_j);
+        let mut correction = Vector3::zeros();
         let target = match (follow, self.latest) {
             (true, Some(cmd)) => {
                 let master = Iso::from_wire(&cmd.pose);
@@ -116,12 +139,18 @@ impl SlaveCore {
                     master,
                     slave: held,
                 });
-                let (t, limited) = self.limit(held, self.mapped(&a, &master), dt);
+                let mut mapped = self.mapped(&a, &master);
+                mapped.position += self.passivity.drift();
+                let (t, limited) = self.limit(held, mapped, dt);
+                let (t, c) = self.passivate(held, t, input, remote, dt);
+                correction = c;
                 flags.set(FeedbackFlags::WORKSPACE_LIMIT, limited);
                 t
             }
             _ => {
                 self.anchors = None;
+                self.passivity.reset_drift();
+                self.passivity.observe(remote, now);
                 held
             }
         };
@@ -138,7 +167,54 @@ impl SlaveCore {
             target,
             flags,
             freshness,
+            correction,
+            energy_in_j: self.passivity.input_j(),
         }
+    }
+
+    /// The limited target moved on by the passivity controller's correction (and clamped
+    /// to the workspace box again); returns it and the correction velocity.
+    fn passivate(
+        &mut self,
+        held: Iso,
+        target: Iso,
+        input: &SlaveInput<'_>,
+        remote: Option<f64>,
+        dt: f64,
+    ) -> (Iso, Vector3<f64>) {
+        let velocity = (target.position - held.position) / dt;
+        let out = self.passivity.step(
+            &SlavePcInput {
+                velocity,
+                force: input.force,
+                remote_input_j: remote,
+                now_ns: input.now_ns,
+            },
+            dt,
+        );
+        let p = target.position + out.correction * dt;
+        let position = p.zip_zip_map(
+            &self.cfg.workspace_min,
+            &self.cfg.workspace_max,
+            |v, lo, hi| v.clamp(lo, hi),
+        );
+        (Iso { position, ..target }, out.correction)
+    }
+
+    /// The passivity layer's energies so far.
+    pub fn energy(&self) -> EnergyReport {
+        self.passivity.report()
+    }
+
+    /// Replaces the passivity layer (before the first step).
+    pub fn set_passivity(&mut self, section: PassivitySection) {
+        self.cfg.passivity = section;
+        self.passivity = SlavePassivity::new(section, self.cfg.motion_scale);
+    }
+
+    /// The largest position drift the passivity controller left so far (m).
+    pub fn max_drift_m(&self) -> f64 {
+        self.passivity.max_drift_m()
     }
 
     /// The mapped target of the master pose (the equation in the module docs).

@@ -93,6 +93,7 @@ fn main() -> Result<()> {
     let (s, m) = (&cfg.site, &cfg.mapping);
     let site = SlaveSite::new(robot, started.link, s.rate_hz, s.status_hz, m, &cfg.safety)
         .with_compensator(compensator, cfg.compensation.contact_threshold_n)
+        .with_passivity(&cfg.passivity)
         .with_simulated(built.simulated);
     run_process(
         site,

@@ -27,6 +27,7 @@ use crate::compensation::Compensator;
 use crate::config::MappingSection;
 use crate::core::{SlaveCore, SlaveCoreConfig, SlaveInput, SlaveOutput};
 use teleop_shared::config::SafetySection;
+use teleop_shared::passivity::PassivitySection;
 
 /// By default, an interaction force above this norm (N) counts as contact.
 pub const CONTACT_N: f64 = 0.1;
@@ -88,6 +89,7 @@ where
             workspace_min: Vector3::from(mapping.workspace_min),
             workspace_max: Vector3::from(mapping.workspace_max),
             command_timeout_ns: safety.timeout_ns(),
+            passivity: PassivitySection::default(),
         });
         let max_age = safety.max_age_ns();
         Self {
@@ -118,6 +120,13 @@ where
     pub fn with_compensator(mut self, compensator: Compensator, contact_n: f64) -> Self {
         self.compensator = compensator;
         self.contact_n = contact_n;
+        self
+    }
+
+    /// The site with the slave port's passivity layer `section` (the default is
+    /// [`PassivitySection::default`]).
+    pub fn with_passivity(mut self, section: &PassivitySection) -> Self {
+        self.core.set_passivity(*section);
         self
     }
 
@@ -179,6 +188,7 @@ where
         let input = SlaveInput {
             tool: &tool,
             device_fault: wrench.is_none(),
+            force: wrench.map_or_else(Vector3::zeros, |w| w.force),
             command: cmd.as_ref().map(|r| (&r.msg, r.received_ns)),
             peer_lost: presence == Presence::Lost,
             now_ns,
@@ -190,7 +200,7 @@ where
         let contact = wrench.is_some_and(|w| w.force.norm() > self.contact_n);
         out.flags.set(FeedbackFlags::CONTACT, contact);
         if presence != Presence::Unknown {
-            self.publish_feedback(now_ns, wrench, &tool, out.flags);
+            self.publish_feedback(now_ns, wrench, &tool, &out);
         }
         self.last = Some(SlaveTrace {
             tool,
@@ -208,7 +218,7 @@ where
         now_ns: u64,
         wrench: Option<BaseWrench>,
         tool: &ToolState,
-        flags: FeedbackFlags,
+        out: &SlaveOutput,
     ) {
         let w = wrench.unwrap_or_else(BaseWrench::zero);
         self.io.send_control(now_ns, |header, echo| Feedback {
@@ -219,7 +229,8 @@ where
                 torque: w.torque.into(),
             },
             pose: tool.pose.to_wire(),
-            flags,
+            flags: out.flags,
+            energy_in_j: out.energy_in_j,
         });
     }
 
@@ -252,6 +263,7 @@ where
             .and_then(|t| t.wrench)
             .map_or(0.0, |w| w.force.norm());
         SafetySnapshot::new(faults, presence, self.core.trips(), force_n)
+            .with_energy(self.core.energy())
     }
 
     /// The robot (and its sensor).

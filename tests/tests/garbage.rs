@@ -28,6 +28,7 @@ fn command(seq: u64) -> Command {
         // Not engaged: the slave must not move for the test's commands.
         flags: CommandFlags::new(false, true, false),
         gripper: 0.0,
+        energy_in_j: 0.0,
     }
 }
 
@@ -72,6 +73,7 @@ fn bad_payloads() -> Vec<Vec<u8>> {
         wrench: Wrench::default(),
         pose: Pose::default(),
         flags: FeedbackFlags::default(),
+        energy_in_j: 0.0,
     };
     out.push(encode(&fb).unwrap()); // wrong kind
     let mut t = good[..good.len() - CRC_LEN].to_vec();

@@ -2,6 +2,7 @@ use super::*;
 use proptest::prelude::*;
 use teleop_shared::math::Iso;
 use teleop_shared::msg::{FeedbackFlags, Header, Pose, Wrench};
+use teleop_shared::passivity::PassivityMethod;
 
 const MS: u64 = 1_000_000;
 const FADE_S: f64 = 0.010;
@@ -13,6 +14,12 @@ fn cfg() -> MasterCoreConfig {
         fade_s: FADE_S,
         feedback_timeout_ns: 30 * MS,
         device_from_robot: UnitQuaternion::identity(),
+        // Rendering is tested on its own; the passivity layer only observes here (its
+        // controller has its own tests below and in teleop-shared).
+        passivity: PassivitySection {
+            method: PassivityMethod::None,
+            ..PassivitySection::default()
+        },
     }
 }
 
@@ -37,6 +44,7 @@ fn fb_vec(force: Vector3<f64>, flags: FeedbackFlags) -> Feedback {
         },
         pose: Pose::default(),
         flags,
+        energy_in_j: 0.0,
     }
 }
 

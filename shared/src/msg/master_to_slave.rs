@@ -55,6 +55,9 @@ pub struct Command {
     pub flags: CommandFlags,
     /// Gripper opening, 0 (closed) to 1 (open).
     pub gripper: f64,
+    /// Cumulative energy the master's port has put into the channel (J, normalised; see
+    /// `teleop_shared::passivity`), for the slave's passivity observer.
+    pub energy_in_j: f64,
 }
 
 impl Command {
@@ -71,6 +74,7 @@ impl Command {
             ("twist.linear", &self.twist.linear[..]),
             ("twist.angular", &self.twist.angular[..]),
             ("gripper", std::slice::from_ref(&self.gripper)),
+            ("energy_in_j", std::slice::from_ref(&self.energy_in_j)),
         ])
     }
 }

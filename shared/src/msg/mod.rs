@@ -13,7 +13,7 @@ pub mod status;
 pub use codec::{decode, encode, precheck, WireMessage, WIRE_VERSION};
 pub use master_to_slave::{Command, CommandFlags};
 pub use slave_to_master::{Feedback, FeedbackFlags};
-pub use status::{FaultFlags, LinkReport, LoopReport, Site, SiteStatus};
+pub use status::{EnergyReport, FaultFlags, LinkReport, LoopReport, Site, SiteStatus};
 
 use serde::{Deserialize, Serialize};
 

@@ -55,6 +55,9 @@ pub struct Feedback {
     pub pose: Pose,
     /// Status flags.
     pub flags: FeedbackFlags,
+    /// Cumulative energy the slave's port has put into the channel (J, normalised; see
+    /// `teleop_shared::passivity`), for the master's passivity observer.
+    pub energy_in_j: f64,
 }
 
 impl Feedback {
@@ -70,6 +73,7 @@ impl Feedback {
             ("wrench.torque", &self.wrench.torque[..]),
             ("pose.position", &self.pose.position[..]),
             ("pose.orientation", &self.pose.orientation[..]),
+            ("energy_in_j", std::slice::from_ref(&self.energy_in_j)),
         ])
     }
 }

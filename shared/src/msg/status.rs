@@ -149,6 +149,28 @@ pub struct LinkReport {
     pub hlc_delay_p50_us: Option<f64>,
 }
 
+/// The passivity layer's energies at one port of the channel (J, normalised as the
+/// `passivity` module says), cumulative since the site started.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub struct EnergyReport {
+    /// Energy this port put into the channel.
+    pub input_j: f64,
+    /// Energy the channel delivered through this port.
+    pub output_j: f64,
+    /// The other port's input energy, as credited here.
+    pub credit_j: f64,
+    /// The observer `E_obs = credit − output` (≥ 0 while passive).
+    pub observed_j: f64,
+    /// Energy this port's passivity controller dissipated.
+    pub dissipated_j: f64,
+    /// Slave: the position drift the controller left (m); 0 at the master.
+    pub drift_m: f64,
+    /// Ticks the controller acted in.
+    pub acting_ticks: u64,
+    /// Times the other site's energy count started again.
+    pub restarts: u64,
+}
+
 /// Status and heartbeat of one site.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SiteStatus {
@@ -174,6 +196,8 @@ pub struct SiteStatus {
     pub force_n: f64,
     /// This site drives simulated hardware.
     pub simulated: bool,
+    /// The passivity layer's energies at this site's port.
+    pub energy: EnergyReport,
 }
 
 impl SiteStatus {
@@ -197,6 +221,12 @@ impl SiteStatus {
             ("link.owd_out_p50_us", opt(k.owd_out_p50_us)),
             ("link.clock_offset_us", opt(k.clock_offset_us)),
             ("link.hlc_delay_p50_us", opt(k.hlc_delay_p50_us)),
+            ("energy.input_j", self.energy.input_j),
+            ("energy.output_j", self.energy.output_j),
+            ("energy.credit_j", self.energy.credit_j),
+            ("energy.observed_j", self.energy.observed_j),
+            ("energy.dissipated_j", self.energy.dissipated_j),
+            ("energy.drift_m", self.energy.drift_m),
         ];
         vals.iter().find(|(_, v)| !v.is_finite()).map(|(n, _)| *n)
     }

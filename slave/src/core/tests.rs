@@ -7,6 +7,8 @@ use teleop_shared::hw::ToolState;
 use teleop_shared::math::{Iso, WirePose};
 use teleop_shared::msg::{Command, CommandFlags, FeedbackFlags, Header, Twist};
 
+use teleop_shared::passivity::{PassivityMethod, PassivitySection};
+
 use super::{SlaveCore, SlaveCoreConfig, SlaveInput, SlaveOutput};
 
 const MS: u64 = 1_000_000;
@@ -20,6 +22,10 @@ fn cfg() -> SlaveCoreConfig {
         workspace_min: Vector3::new(0.0, -1.0, 0.0),
         workspace_max: Vector3::new(1.0, 1.0, 0.32),
         command_timeout_ns: 30 * MS,
+        passivity: PassivitySection {
+            method: PassivityMethod::None,
+            ..PassivitySection::default()
+        },
     }
 }
 
@@ -48,6 +54,7 @@ fn cmd_at(p: Vector3<f64>, r: UnitQuaternion<f64>, engaged: bool) -> Command {
         twist: Twist::default(),
         flags: CommandFlags::new(engaged, true, false),
         gripper: 0.0,
+        energy_in_j: 0.0,
     }
 }
 
@@ -81,6 +88,7 @@ impl Rig {
         let input = SlaveInput {
             tool: &t,
             device_fault: self.device_fault,
+            force: Vector3::zeros(),
             command: c.as_ref().map(|c| (c, now)),
             peer_lost,
             now_ns: now,

@@ -1,0 +1,87 @@
+//! The `[passivity]` section of both site files (and `[master.passivity]`,
+//! `[slave.passivity]` of a session scenario).
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{check_range, Source};
+use crate::error::ConfigError;
+
+/// Which stabilising layer runs on this site's port of the channel.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PassivityMethod {
+    /// Observers only: the energies are measured and reported, nothing is changed (the
+    /// system is then stable only for short delays against soft contact).
+    None,
+    /// Time-domain passivity: observer and controller on this port.
+    #[default]
+    Tdpa,
+}
+
+fn d_damping() -> f64 {
+    40.0
+}
+fn d_correction() -> f64 {
+    0.25
+}
+fn d_drift_gain() -> f64 {
+    2.0
+}
+fn d_power() -> f64 {
+    50.0
+}
+
+/// Parameters of one port's passivity layer.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PassivitySection {
+    /// `none` (observe only) or `tdpa`.
+    #[serde(default)]
+    pub method: PassivityMethod,
+    /// Master: ceiling of the adaptive damping β (N·s/m, device frame).
+    #[serde(default = "d_damping")]
+    pub max_damping_n_s_per_m: f64,
+    /// Slave: fastest position correction (m/s), the passivity correction and the drift
+    /// compensation together.
+    #[serde(default = "d_correction")]
+    pub max_correction_m_s: f64,
+    /// Slave: rate at which the position drift is returned towards zero when the
+    /// observer has energy to spare (1/s); 0 turns drift compensation off.
+    #[serde(default = "d_drift_gain")]
+    pub drift_gain_per_s: f64,
+    /// The other port's energy is credited at most this fast (W): a forged or garbled
+    /// sample cannot hand over more energy than this power over the time since the last
+    /// credit.
+    #[serde(default = "d_power")]
+    pub max_power_w: f64,
+}
+
+impl Default for PassivitySection {
+    fn default() -> Self {
+        Self {
+            method: PassivityMethod::default(),
+            max_damping_n_s_per_m: d_damping(),
+            max_correction_m_s: d_correction(),
+            drift_gain_per_s: d_drift_gain(),
+            max_power_w: d_power(),
+        }
+    }
+}
+
+impl PassivitySection {
+    /// Whether the controller acts (not only observes).
+    pub fn controls(&self) -> bool {
+        self.method == PassivityMethod::Tdpa
+    }
+
+    /// Checks the values; `table` is the section's dotted name in the file.
+    pub fn validate(&self, src: &Source, table: &str) -> Result<(), ConfigError> {
+        let d = self.max_damping_n_s_per_m;
+        check_range(src, table, "max_damping_n_s_per_m", d, 0.0, 10_000.0)?;
+        let c = self.max_correction_m_s;
+        check_range(src, table, "max_correction_m_s", c, 0.0, 10.0)?;
+        let g = self.drift_gain_per_s;
+        check_range(src, table, "drift_gain_per_s", g, 0.0, 1000.0)?;
+        check_range(src, table, "max_power_w", self.max_power_w, 0.001, 1e6)
+    }
+}

@@ -1,0 +1,234 @@
+//! The master port's passivity observer and controller: an adaptive damper on the force
+//! rendered on the handle (Ryu & Preusche 2007, the impedance-causality port).
+//!
+//! With `f` the force the core would render and `v_m` the handle velocity (device frame),
+//! the power into the channel is `P_m = −(f / α)·v_m`. The observer of the slave-to-master
+//! flow is `E_obs = E_in,slave(n − T) − E_out,master(n)`; when the candidate force would
+//! make it negative the controller adds `−β v_m` with
+//! `β = α (−E_obs) / (Δt |v_m|²)` (the damping that dissipates exactly the deficit), at most
+//! `max_damping`, and the total is saturated again to the device's limit. The energy is
+//! then counted with the force actually rendered.
+
+use nalgebra::Vector3;
+
+use super::config::PassivitySection;
+use super::credit::RemoteCredit;
+use super::flows::PortFlows;
+use crate::math::clamp_norm;
+use crate::msg::EnergyReport;
+
+/// Below this handle speed (m/s) no damping can dissipate anything: the deficit waits.
+const MIN_SPEED_M_S: f64 = 1e-4;
+
+/// Input of one step.
+#[derive(Debug, Clone, Copy)]
+pub struct MasterPcInput {
+    /// Force the core would render (N, device frame).
+    pub force: Vector3<f64>,
+    /// Handle velocity (m/s, device frame).
+    pub velocity: Vector3<f64>,
+    /// The slave's cumulative input energy, from the feedback accepted this tick.
+    pub remote_input_j: Option<f64>,
+    /// Time of this step (ns).
+    pub now_ns: u64,
+}
+
+/// Output of one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MasterPcOutput {
+    /// Force to render (N, device frame).
+    pub force: Vector3<f64>,
+    /// Damping applied this step (N·s/m).
+    pub damping: f64,
+}
+
+/// The master port's passivity layer.
+#[derive(Debug, Clone)]
+pub struct MasterPassivity {
+    cfg: PassivitySection,
+    force_scale: f64,
+    max_force_n: f64,
+    flows: PortFlows,
+    credit: RemoteCredit,
+    /// Output counted before the latest restart of the slave's count.
+    output_base: f64,
+    /// Deficit carried over a restart (≤ 0).
+    carry: f64,
+    dissipated: f64,
+    acting: u64,
+}
+
+impl MasterPassivity {
+    /// The layer for force scale `α` and the device's saturation force.
+    pub fn new(cfg: PassivitySection, force_scale: f64, max_force_n: f64) -> Self {
+        Self {
+            credit: RemoteCredit::new(cfg.max_power_w),
+            cfg,
+            force_scale,
+            max_force_n,
+            flows: PortFlows::default(),
+            output_base: 0.0,
+            carry: 0.0,
+            dissipated: 0.0,
+            acting: 0,
+        }
+    }
+
+    /// Power into the channel of `force` at `velocity` (normalised units).
+    fn power(&self, force: &Vector3<f64>, velocity: &Vector3<f64>) -> f64 {
+        if self.force_scale > 0.0 {
+            -(force / self.force_scale).dot(velocity)
+        } else {
+            0.0 // α = 0 renders nothing
+        }
+    }
+
+    fn observed(&self, output_j: f64) -> f64 {
+        self.credit.credit() - (output_j - self.output_base) + self.carry
+    }
+
+    /// Takes the slave's cumulative input energy and moves the credit on, without
+    /// any power at this port (the site is not engaged: nothing flows, nothing acts).
+    pub fn observe(&mut self, remote_input_j: Option<f64>, now_ns: u64) {
+        if let Some(e) = remote_input_j {
+            if self.credit.observe(e) {
+                self.carry = self.observed(self.flows.output_j).min(0.0);
+                self.output_base = self.flows.output_j;
+            }
+        }
+        self.credit.advance(now_ns);
+    }
+
+    /// One control period of `dt` seconds.
+    pub fn step(&mut self, input: &MasterPcInput, dt: f64) -> MasterPcOutput {
+        self.observe(input.remote_input_j, input.now_ns);
+        let v = input.velocity;
+        let p0 = self.power(&input.force, &v);
+        let deficit = -self.observed(self.flows.output_after(p0, dt));
+        let speed2 = v.norm_squared();
+        let (force, damping) =
+            if self.cfg.controls() && deficit > 0.0 && speed2 > MIN_SPEED_M_S.powi(2) {
+                let beta = (self.force_scale * deficit / (dt * speed2))
+                    .min(self.cfg.max_damping_n_s_per_m);
+                let (f, _) = clamp_norm(input.force - v * beta, self.max_force_n);
+                (f, beta)
+            } else {
+                (input.force, 0.0)
+            };
+        let p = self.power(&force, &v);
+        self.flows.add(p, dt);
+        if damping > 0.0 {
+            self.acting += 1;
+            self.dissipated += (p - p0).max(0.0) * dt;
+        }
+        MasterPcOutput { force, damping }
+    }
+
+    /// This port's cumulative input energy, for the outgoing command (J).
+    pub fn input_j(&self) -> f64 {
+        self.flows.input_j
+    }
+
+    /// The energies so far.
+    pub fn report(&self) -> EnergyReport {
+        EnergyReport {
+            input_j: self.flows.input_j,
+            output_j: self.flows.output_j,
+            credit_j: self.credit.credit(),
+            observed_j: self.observed(self.flows.output_j),
+            dissipated_j: self.dissipated,
+            drift_m: 0.0,
+            acting_ticks: self.acting,
+            restarts: self.credit.restarts(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::passivity::PassivityMethod;
+
+    const DT: f64 = 1e-3;
+    const MS: u64 = 1_000_000;
+
+    fn pc(method: PassivityMethod) -> MasterPassivity {
+        let cfg = PassivitySection {
+            method,
+            max_damping_n_s_per_m: 1e6,
+            ..PassivitySection::default()
+        };
+        MasterPassivity::new(cfg, 0.5, 100.0)
+    }
+
+    /// The hand moves away (+z) while the rendered force pushes it further (+z): the
+    /// channel delivers energy it never received.
+    fn active_step(p: &mut MasterPassivity, n: u64, remote: Option<f64>) -> MasterPcOutput {
+        p.step(
+            &MasterPcInput {
+                force: Vector3::new(0.0, 0.0, 2.0),
+                velocity: Vector3::new(0.0, 0.0, 0.1),
+                remote_input_j: remote,
+                now_ns: n * MS,
+            },
+            DT,
+        )
+    }
+
+    #[test]
+    fn without_credit_the_damper_cancels_the_energy_output() {
+        let mut p = pc(PassivityMethod::Tdpa);
+        active_step(&mut p, 0, Some(0.0));
+        for n in 1..100 {
+            let out = active_step(&mut p, n, None);
+            assert!(out.damping > 0.0);
+            assert!(out.force.z < 2.0, "force along the motion reduced: {out:?}");
+        }
+        let r = p.report();
+        assert!(r.observed_j >= -1e-12, "{r:?}");
+        assert!(r.dissipated_j > 0.0);
+    }
+
+    #[test]
+    fn with_enough_credit_the_force_is_untouched() {
+        let mut p = pc(PassivityMethod::Tdpa);
+        active_step(&mut p, 0, Some(0.0));
+        // 2 N / 0.5 × 0.1 m/s = 0.4 W for 100 ms: 40 mJ out; credit 1 J.
+        for n in 1..100 {
+            let out = active_step(&mut p, n, Some(1.0));
+            assert_eq!(out.force, Vector3::new(0.0, 0.0, 2.0));
+            assert_eq!(out.damping, 0.0);
+        }
+        let r = p.report();
+        assert!((r.output_j - 0.4 * 0.099).abs() < 1e-9, "{r:?}");
+    }
+
+    #[test]
+    fn observing_only_changes_nothing_and_reports_the_deficit() {
+        let mut p = pc(PassivityMethod::None);
+        for n in 0..100 {
+            let out = active_step(&mut p, n, Some(0.0));
+            assert_eq!(out.force.z, 2.0);
+        }
+        assert!(p.report().observed_j < -0.03);
+    }
+
+    #[test]
+    fn pressing_against_the_force_is_input_energy() {
+        let mut p = pc(PassivityMethod::Tdpa);
+        for n in 0..10 {
+            p.step(
+                &MasterPcInput {
+                    force: Vector3::new(0.0, 0.0, 2.0),
+                    velocity: Vector3::new(0.0, 0.0, -0.1),
+                    remote_input_j: Some(0.0),
+                    now_ns: n * MS,
+                },
+                DT,
+            );
+        }
+        let r = p.report();
+        assert!((r.input_j - 0.004).abs() < 1e-12, "{r:?}");
+        assert_eq!(r.output_j, 0.0);
+    }
+}

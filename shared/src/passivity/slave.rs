@@ -1,0 +1,187 @@
+//! The slave port's passivity observer and controller: a correction of the tool target's
+//! velocity along the environment force (Ryu & Preusche 2007, the admittance-causality
+//! port), and the compensation of the position drift it leaves (Artigas et al. 2010).
+//!
+//! With `v_s` the tool target velocity the core would command and `F_e` the force the
+//! environment exerts on the tool (robot base frame), the power into the channel is
+//! `P_s = F_e·(v_s / s)`. The observer of the master-to-slave flow is
+//! `E_obs = E_in,master(n − T) − E_out,slave(n)`. When the candidate velocity would make it
+//! negative the controller adds `v_c = γ F_e`, `γ = s (−E_obs) / (Δt |F_e|²)` (the tool backs
+//! off along the force just enough to deliver no energy it did not receive). Its integral
+//! is the position drift `d = Σ v_c Δt`. When the observer has energy to spare, drift
+//! compensation adds `−k d`, scaled down so that the energy it may deliver stays within
+//! the surplus. Both corrections together are limited to `max_correction`.
+
+use nalgebra::Vector3;
+
+use super::config::PassivitySection;
+use super::credit::RemoteCredit;
+use super::flows::PortFlows;
+use crate::math::clamp_norm;
+use crate::msg::EnergyReport;
+
+/// Below this force (N) no velocity correction can dissipate anything: the deficit waits.
+const MIN_FORCE_N: f64 = 1e-3;
+
+/// Input of one step.
+#[derive(Debug, Clone, Copy)]
+pub struct SlavePcInput {
+    /// Tool target velocity the core would command (m/s, base frame).
+    pub velocity: Vector3<f64>,
+    /// Force of the environment on the tool (N, base frame).
+    pub force: Vector3<f64>,
+    /// The master's cumulative input energy, from the command accepted this tick.
+    pub remote_input_j: Option<f64>,
+    /// Time of this step (ns).
+    pub now_ns: u64,
+}
+
+/// Output of one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlavePcOutput {
+    /// Velocity to add to the target's (m/s, base frame).
+    pub correction: Vector3<f64>,
+}
+
+/// The slave port's passivity layer.
+#[derive(Debug, Clone)]
+pub struct SlavePassivity {
+    cfg: PassivitySection,
+    motion_scale: f64,
+    flows: PortFlows,
+    credit: RemoteCredit,
+    output_base: f64,
+    carry: f64,
+    dissipated: f64,
+    drift: Vector3<f64>,
+    max_drift: f64,
+    acting: u64,
+}
+
+impl SlavePassivity {
+    /// The layer for motion scale `s`.
+    pub fn new(cfg: PassivitySection, motion_scale: f64) -> Self {
+        Self {
+            credit: RemoteCredit::new(cfg.max_power_w),
+            cfg,
+            motion_scale,
+            flows: PortFlows::default(),
+            output_base: 0.0,
+            carry: 0.0,
+            dissipated: 0.0,
+            drift: Vector3::zeros(),
+            max_drift: 0.0,
+            acting: 0,
+        }
+    }
+
+    fn power(&self, force: &Vector3<f64>, velocity: &Vector3<f64>) -> f64 {
+        force.dot(velocity) / self.motion_scale
+    }
+
+    fn observed(&self, output_j: f64) -> f64 {
+        self.credit.credit() - (output_j - self.output_base) + self.carry
+    }
+
+    /// Takes the master's cumulative input energy and moves the credit on, without
+    /// any power at this port (the site is not engaged: nothing flows, nothing acts).
+    pub fn observe(&mut self, remote_input_j: Option<f64>, now_ns: u64) {
+        if let Some(e) = remote_input_j {
+            if self.credit.observe(e) {
+                self.carry = self.observed(self.flows.output_j).min(0.0);
+                self.output_base = self.flows.output_j;
+            }
+        }
+        self.credit.advance(now_ns);
+    }
+
+    /// One control period of `dt` seconds.
+    pub fn step(&mut self, input: &SlavePcInput, dt: f64) -> SlavePcOutput {
+        self.observe(input.remote_input_j, input.now_ns);
+        let (f, v) = (input.force, input.velocity);
+        let p0 = self.power(&f, &v);
+        let observed = self.observed(self.flows.output_after(p0, dt));
+        let correction = if !self.cfg.controls() {
+            Vector3::zeros()
+        } else if observed < 0.0 {
+            self.passivity_correction(&f, -observed, dt)
+        } else {
+            self.drift_compensation(&f, observed, dt)
+        };
+        let p = self.power(&f, &(v + correction));
+        self.flows.add(p, dt);
+        if observed < 0.0 && correction != Vector3::zeros() {
+            self.acting += 1;
+            self.dissipated += (p - p0).max(0.0) * dt;
+        }
+        self.drift += correction * dt;
+        self.max_drift = self.max_drift.max(self.drift.norm());
+        SlavePcOutput { correction }
+    }
+
+    /// `γ F_e` with `γ = s ΔE / (Δt |F_e|²)`, limited.
+    fn passivity_correction(&self, f: &Vector3<f64>, deficit: f64, dt: f64) -> Vector3<f64> {
+        let f2 = f.norm_squared();
+        if f2 < MIN_FORCE_N.powi(2) {
+            return Vector3::zeros();
+        }
+        let gamma = self.motion_scale * deficit / (dt * f2);
+        clamp_norm(f * gamma, self.cfg.max_correction_m_s).0
+    }
+
+    /// `−k d`, limited, and scaled so that the energy it may deliver (when it moves
+    /// against the force) stays within `surplus`.
+    fn drift_compensation(&self, f: &Vector3<f64>, surplus: f64, dt: f64) -> Vector3<f64> {
+        let k = self.cfg.drift_gain_per_s;
+        if k == 0.0 || self.drift == Vector3::zeros() {
+            return Vector3::zeros();
+        }
+        // Never overshoot: at most the whole drift in one step.
+        let wanted = (-self.drift * k).cap_magnitude(self.drift.norm() / dt);
+        let v = clamp_norm(wanted, self.cfg.max_correction_m_s).0;
+        let extra = (-self.power(f, &v)).max(0.0) * dt;
+        if extra > surplus {
+            v * (surplus / extra)
+        } else {
+            v
+        }
+    }
+
+    /// Forgets the drift: the caller took new anchors, so the drift is no longer an
+    /// offset from the master's mapped position.
+    pub fn reset_drift(&mut self) {
+        self.drift = Vector3::zeros();
+    }
+
+    /// The current drift (m, base frame).
+    pub fn drift(&self) -> Vector3<f64> {
+        self.drift
+    }
+
+    /// The largest drift so far (m).
+    pub fn max_drift_m(&self) -> f64 {
+        self.max_drift
+    }
+
+    /// This port's cumulative input energy, for the outgoing feedback (J).
+    pub fn input_j(&self) -> f64 {
+        self.flows.input_j
+    }
+
+    /// The energies so far.
+    pub fn report(&self) -> EnergyReport {
+        EnergyReport {
+            input_j: self.flows.input_j,
+            output_j: self.flows.output_j,
+            credit_j: self.credit.credit(),
+            observed_j: self.observed(self.flows.output_j),
+            dissipated_j: self.dissipated,
+            drift_m: self.drift.norm(),
+            acting_ticks: self.acting,
+            restarts: self.credit.restarts(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;
