@@ -90,6 +90,8 @@ pub struct MasterCore {
     gain: f64,
     was_lost: bool,
     passivity: MasterPassivity,
+    last_force: Vector3<f64>,
+    last_gain: f64,
 }
 
 impl MasterCore {
@@ -103,6 +105,8 @@ impl MasterCore {
             gain: 0.0,
             was_lost: false,
             passivity: MasterPassivity::new(cfg.passivity, cfg.force_scale, cfg.max_force_n),
+            last_force: Vector3::zeros(),
+            last_gain: 0.0,
         }
     }
 
@@ -139,7 +143,20 @@ impl MasterCore {
             angular: h.angular_velocity.into(),
         });
         let remote = input.feedback.map(|(fb, _)| fb.energy_in_j);
-        let (force, damping) = self.passivate(f * self.gain, input, remote, dt);
+        let prev_gain = self.last_gain;
+        let (mut force, damping) = self.passivate(f * self.gain, input, remote, active, dt);
+        if !active {
+            // Fading out: the last force rendered (damper included) scaled down by the
+            // fade, so that no component of it ever grows.
+            let k = if prev_gain > 0.0 {
+                self.gain / prev_gain
+            } else {
+                0.0
+            };
+            force = self.last_force * k.min(1.0);
+        }
+        self.last_force = force;
+        self.last_gain = self.gain;
         MasterOutput {
             force,
             flags,
@@ -153,23 +170,25 @@ impl MasterCore {
         }
     }
 
-    /// The force through the passivity controller while force is rendered; otherwise
-    /// only the slave's energy is taken (nothing flows, the damper does not act on a
-    /// released handle).
+    /// The force through the passivity controller while the force is rendered and not
+    /// fading; otherwise only the slave's energy is taken (the damper does not act on a
+    /// released handle, nor while the force fades out: it only decreases then).
     fn passivate(
         &mut self,
         force: Vector3<f64>,
         input: &MasterInput<'_>,
         remote: Option<f64>,
+        active: bool,
         dt: f64,
     ) -> (Vector3<f64>, f64) {
         match input.handle {
-            Some(h) if self.gain > 0.0 => {
+            Some(h) if active && self.gain > 0.0 => {
                 let out = self.passivity.step(
                     &MasterPcInput {
                         force,
                         velocity: h.linear_velocity,
                         remote_input_j: remote,
+                        ceiling_scale: self.gain,
                         now_ns: input.now_ns,
                     },
                     dt,

@@ -28,6 +28,9 @@ pub struct MasterTrace {
     pub handle: Option<HandleState>,
     /// Core output.
     pub output: MasterOutput,
+    /// The feedback accepted this tick: arrival less send time (ns; the sender's clock
+    /// against this site's, so equal to the link's delay on one clock).
+    pub feedback_age_ns: Option<u64>,
 }
 
 /// The master site.
@@ -143,6 +146,9 @@ impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> 
         self.last = Some(MasterTrace {
             handle,
             output: out,
+            feedback_age_ns: fb
+                .as_ref()
+                .map(|r| r.received_ns.saturating_sub(r.msg.header.sent_ns)),
         });
         let snap = self.snapshot();
         self.io.maybe_send_status(now_ns, &snap);
@@ -171,6 +177,11 @@ impl<D: HandleSensor + ForceActuator + Lifecycle, L: SiteLink> MasterSite<D, L> 
     /// The latest tick's handle and output.
     pub fn trace(&self) -> Option<&MasterTrace> {
         self.last.as_ref()
+    }
+
+    /// The passivity layer's energies so far.
+    pub fn energy(&self) -> teleop_shared::msg::EnergyReport {
+        self.core.energy()
     }
 
     /// The device, for inspection.

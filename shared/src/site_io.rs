@@ -4,7 +4,9 @@
 //! loop statistics. It holds no control logic.
 
 use crate::msg::WireMessage;
-use crate::msg::{decode, encode, Command, Echo, EnergyReport, FaultFlags, Feedback, Header, Site, SiteStatus};
+use crate::msg::{
+    decode, encode, Command, Echo, EnergyReport, FaultFlags, Feedback, Header, Site, SiteStatus,
+};
 use crate::report::{ErrorText, SiteReport, SiteSummary};
 use crate::safety::Trip;
 use crate::stats::{LinkMonitor, LoopMonitor, Verdict};

@@ -132,6 +132,7 @@ fn status() -> impl Strategy<Value = SiteStatus> {
                 credit_j: x,
                 observed_j: -x,
                 dissipated_j: x,
+                repaid_j: x * 0.25,
                 drift_m: x,
                 acting_ticks: n,
                 restarts: n / 7,

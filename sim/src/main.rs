@@ -6,6 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use teleop_shared::runner::write_json;
 use teleop_sim::dataset::{self, Kind, Part};
+use teleop_sim::link_process::{self, LinkConfig, RunOptions};
 use teleop_sim::scenario::Scenario;
 use teleop_sim::session;
 
@@ -69,6 +70,63 @@ enum Cmd {
         #[arg(long, value_enum, default_value = "train")]
         part: Part,
     },
+    /// Run the link simulator between a real master and a real slave, in real time.
+    ///
+    /// Opens one Zenoh session, subscribes to the keys each site publishes and republishes
+    /// every sample on the keys the other site subscribes to, delayed, jittered, lost,
+    /// duplicated, corrupted or cut off as config/link.toml's [master_to_slave] and
+    /// [slave_to_master] say. The sites run unchanged with their own files'
+    /// different [keys] (config/master-via-link.toml, config/slave-via-link.toml). Prints a
+    /// line per direction per second and a report at exit (Ctrl-C, SIGTERM or --duration).
+    #[command(
+        after_help = "Example (three terminals):\n  teleop-sim link --config config/link.toml\n  teleop-slave run --config config/slave-via-link.toml\n  teleop-master run --config config/master-via-link.toml"
+    )]
+    Link {
+        /// The link's configuration file.
+        #[arg(long, value_name = "FILE")]
+        config: PathBuf,
+        /// Zenoh endpoint to listen on (repeatable); replaces `zenoh.listen` of the file.
+        #[arg(long, value_name = "ENDPOINT")]
+        listen: Vec<String>,
+        /// Zenoh endpoint to connect to (repeatable); replaces `zenoh.connect` of the file.
+        #[arg(long, value_name = "ENDPOINT")]
+        connect: Vec<String>,
+        /// Stop after this many seconds (default: run until Ctrl-C / SIGTERM).
+        #[arg(long, value_name = "SECONDS")]
+        duration: Option<f64>,
+        /// Write the end-of-run report as JSON to this file.
+        #[arg(long, value_name = "FILE")]
+        summary_json: Option<PathBuf>,
+    },
+    /// Run an experiment of many embedded sessions and tabulate it.
+    Experiment {
+        #[command(subcommand)]
+        which: ExperimentCmd,
+    },
+}
+
+#[derive(Subcommand)]
+enum ExperimentCmd {
+    /// The stiff-contact session over a matrix of round-trip delay (0–1000 ms), loss (0, 5,
+    /// 20 %, Gilbert–Elliott bursts) and jitter (0, 5 ms), without and with the passivity
+    /// layer: stability, peak force, chattering, oscillation, drift and channel energy.
+    #[command(
+        after_help = "Example:\n  teleop-sim experiment degradation --csv degradation.csv --markdown degradation.md"
+    )]
+    Degradation {
+        /// Base scenario (default: the built-in stiff contact, config/session-stiff.toml).
+        #[arg(long, value_name = "FILE")]
+        scenario: Option<PathBuf>,
+        /// Write every cell as CSV.
+        #[arg(long, value_name = "FILE")]
+        csv: Option<PathBuf>,
+        /// Write the table as Markdown.
+        #[arg(long, value_name = "FILE")]
+        markdown: Option<PathBuf>,
+        /// Seed of the link's randomness.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
 }
 
 fn main() -> Result<()> {
@@ -86,7 +144,86 @@ fn main() -> Result<()> {
             samples,
             part,
         } => run_dataset(kind, &out, seed, samples, part),
+        Cmd::Link {
+            config,
+            listen,
+            connect,
+            duration,
+            summary_json,
+        } => run_link(&config, &listen, &connect, duration, summary_json),
+        Cmd::Experiment {
+            which:
+                ExperimentCmd::Degradation {
+                    scenario,
+                    csv,
+                    markdown,
+                    seed,
+                },
+        } => run_degradation(scenario, csv, markdown, seed),
     }
+}
+
+fn run_degradation(
+    scenario: Option<PathBuf>,
+    csv: Option<PathBuf>,
+    markdown: Option<PathBuf>,
+    seed: u64,
+) -> Result<()> {
+    use teleop_sim::experiment::{degradation as dg, table};
+    let base = match &scenario {
+        Some(p) => Scenario::load(p)?,
+        None => dg::stiff_scenario()?,
+    };
+    let matrix = dg::Matrix {
+        seed,
+        ..dg::Matrix::default()
+    };
+    let criteria = dg::Criteria::default();
+    let cells = 2 * matrix.rtt_ms.len() * matrix.loss.len() * matrix.jitter_ms.len();
+    let bar = indicatif::ProgressBar::new(cells as u64);
+    let (reference, results) = dg::run_matrix(&base, &matrix, &criteria, |_| bar.inc(1))?;
+    bar.finish_and_clear();
+    print!("{}", table::to_text(reference, &criteria, &results));
+    match dg::instability_onset_ms(&results) {
+        Some(ms) => println!("without passivity, contact goes unstable from {ms} ms round trip"),
+        None => println!("without passivity, every cell of the matrix stayed stable"),
+    }
+    if let Some(p) = &csv {
+        table::write_csv(p, &results).with_context(|| format!("writing {}", p.display()))?;
+        println!("wrote {}", p.display());
+    }
+    if let Some(p) = &markdown {
+        std::fs::write(p, table::to_markdown(reference, &results))
+            .with_context(|| format!("writing {}", p.display()))?;
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+fn run_link(
+    config: &std::path::Path,
+    listen: &[String],
+    connect: &[String],
+    duration: Option<f64>,
+    summary_json: Option<PathBuf>,
+) -> Result<()> {
+    // Installed before the session opens, so a signal while Zenoh starts stops the run.
+    let stop = teleop_shared::runner::stop_on_signals()?;
+    let duration = match duration {
+        Some(d) if d.is_finite() && d > 0.0 && d <= 86_400.0 => {
+            Some(std::time::Duration::from_secs_f64(d))
+        }
+        Some(d) => bail!("--duration must be between 0 and 86400 seconds, got {d}"),
+        None => None,
+    };
+    let mut cfg = LinkConfig::load(config)?;
+    cfg.zenoh.apply_overrides(listen, connect)?;
+    let opts = RunOptions {
+        duration,
+        summary_json,
+    };
+    link_process::run(&cfg, &opts, &stop)?;
+    Ok(())
 }
 
 fn run_dataset(

@@ -2,6 +2,8 @@
 
 use serde::Serialize;
 
+use crate::contact_metrics::ContactMetrics;
+
 /// Running root-mean-square of a signal.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Rms {
@@ -62,4 +64,12 @@ pub struct SessionMetrics {
     pub contact_fraction: f64,
     /// Fraction of the time the slave followed the master.
     pub following_fraction: f64,
+    /// Contact stability: presses, chattering, peak force, oscillation while held.
+    pub contact: ContactMetrics,
+    /// Largest excess of the energy the channel delivered at its two ports over what
+    /// entered it there, `max_t Σ E_out − Σ (E_in + repaid)` (J, normalised units; ≤ 0 for a
+    /// passive channel).
+    pub channel_excess_j: f64,
+    /// Largest position drift the slave's passivity controller left (mm).
+    pub max_drift_mm: f64,
 }

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use teleop_master::config::{DeviceSection, HapticsSection};
 use teleop_shared::config::{check_range, load_checked, SafetySection, Source, Validate};
 use teleop_shared::error::ConfigError;
+use teleop_shared::passivity::PassivitySection;
 use teleop_slave::config::{CompensationSection, MappingSection, RobotSection, SensorSection};
 
 use crate::impair::LinkSection;
@@ -58,6 +59,9 @@ pub struct MasterPart {
     /// The simulated device.
     #[serde(default)]
     pub device: DeviceSection,
+    /// The passivity layer of the master port.
+    #[serde(default)]
+    pub passivity: PassivitySection,
 }
 
 /// `[slave.*]`: the slave site's control and robot.
@@ -79,6 +83,9 @@ pub struct SlavePart {
     /// Tool compensation.
     #[serde(default)]
     pub compensation: CompensationSection,
+    /// The passivity layer of the slave port.
+    #[serde(default)]
+    pub passivity: PassivitySection,
 }
 
 /// A whole scenario.
@@ -125,19 +132,17 @@ impl Validate for Scenario {
         self.master.haptics.validate(src, "master.haptics")?;
         self.master.safety.validate(src, "master.safety")?;
         self.master.device.validate(src, "master.device")?;
+        self.master.passivity.validate(src, "master.passivity")?;
+        self.slave.passivity.validate(src, "slave.passivity")?;
         self.slave.mapping.validate(src, "slave.mapping")?;
         self.slave.safety.validate(src, "slave.safety")?;
         self.slave.robot.validate(src, "slave.robot")?;
         self.slave
             .compensation
             .validate(src, "slave.compensation")?;
-        for (name, d) in [
-            ("link.master_to_slave", &self.link.master_to_slave),
-            ("link.slave_to_master", &self.link.slave_to_master),
-        ] {
-            d.check()
-                .map_err(|(k, m)| src.invalid(&format!("{name}.{k}"), m))?;
-        }
+        self.link
+            .check()
+            .map_err(|(k, m)| crate::impair::invalid(src, &k, m))?;
         Ok(())
     }
 }

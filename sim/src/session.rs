@@ -17,6 +17,7 @@ use teleop_shared::transport::inproc::{self, InProcLink};
 use teleop_slave::site::SlaveSite;
 use teleop_slave::{setup, simulated};
 
+use crate::contact_metrics::{ContactMetrics, ContactParams, ContactSample};
 use crate::impair::{Counts, ImpairedLink};
 use crate::metrics::{Rms, SessionMetrics};
 use crate::scenario::Scenario;
@@ -84,6 +85,21 @@ struct TraceRow {
     rendered_force_z: f64,
     following: u8,
     contact: u8,
+    /// Link delay of the command the slave accepted this tick (ms); empty when none.
+    m2s_delay_ms: Option<f64>,
+    /// Link delay of the feedback the master accepted this tick (ms); empty when none.
+    s2m_delay_ms: Option<f64>,
+    master_energy_in_j: f64,
+    master_energy_out_j: f64,
+    master_observed_j: f64,
+    master_dissipated_j: f64,
+    master_damping_n_s_per_m: f64,
+    slave_energy_in_j: f64,
+    slave_energy_out_j: f64,
+    slave_observed_j: f64,
+    slave_dissipated_j: f64,
+    slave_drift_mm: f64,
+    slave_correction_m_s: f64,
 }
 
 type Master = MasterSite<Device, ImpairedLink<InProcLink>>;
@@ -113,9 +129,11 @@ fn build(sc: &Scenario, clock: &VirtualClock) -> Result<(Master, Slave), Session
     let compensator = setup::compensator(&sc.file, &sl.compensation, &sl.sensor)?;
     let m = &sc.master;
     let master = MasterSite::new(device, lm, s.rate_hz, s.status_hz, &m.haptics, &m.safety)
+        .with_passivity(&m.passivity)
         .with_simulated(true);
     let slave = SlaveSite::new(robot, ls, s.rate_hz, s.status_hz, &sl.mapping, &sl.safety)
         .with_compensator(compensator, sl.compensation.contact_threshold_n)
+        .with_passivity(&sl.passivity)
         .with_simulated(true);
     Ok((master, slave))
 }
@@ -131,6 +149,8 @@ struct Meter {
     contact: u64,
     following: u64,
     ticks: u64,
+    series: Vec<ContactSample>,
+    excess: f64,
 }
 
 impl Meter {
@@ -163,6 +183,11 @@ impl Meter {
         }
         self.env_max = self.env_max.max(fe.norm());
         self.rendered_max = self.rendered_max.max(fr.norm());
+        let (me, se) = (m.energy(), s.energy());
+        self.series.push(ContactSample::new(t, &fe, &tool));
+        let out = me.output_j + se.output_j;
+        let input = me.input_j + me.repaid_j + se.input_j + se.repaid_j;
+        self.excess = self.excess.max(out - input);
         Some(TraceRow {
             t,
             master_x: hp.x,
@@ -185,10 +210,23 @@ impl Meter {
             rendered_force_z: fr.z,
             following: following as u8,
             contact: contact as u8,
+            m2s_delay_ms: st.command_age_ns.map(|a| a as f64 * 1e-6),
+            s2m_delay_ms: mt.feedback_age_ns.map(|a| a as f64 * 1e-6),
+            master_energy_in_j: me.input_j,
+            master_energy_out_j: me.output_j,
+            master_observed_j: me.observed_j,
+            master_dissipated_j: me.dissipated_j,
+            master_damping_n_s_per_m: mt.output.damping,
+            slave_energy_in_j: se.input_j,
+            slave_energy_out_j: se.output_j,
+            slave_observed_j: se.observed_j,
+            slave_dissipated_j: se.dissipated_j,
+            slave_drift_mm: se.drift_m * 1e3,
+            slave_correction_m_s: st.output.correction.norm(),
         })
     }
 
-    fn metrics(&self, simulated_s: f64, wall_s: f64) -> SessionMetrics {
+    fn metrics(&self, simulated_s: f64, wall_s: f64, max_drift_m: f64) -> SessionMetrics {
         let frac = |n: u64| {
             if self.ticks == 0 {
                 0.0
@@ -207,6 +245,9 @@ impl Meter {
             max_rendered_force_n: self.rendered_max,
             contact_fraction: frac(self.contact),
             following_fraction: frac(self.following),
+            contact: ContactMetrics::from_series(&self.series, &ContactParams::default()),
+            channel_excess_j: self.excess,
+            max_drift_mm: max_drift_m * 1e3,
         }
     }
 }
@@ -252,6 +293,7 @@ pub fn run(sc: &Scenario, trace: Option<&Path>) -> Result<SessionResult, Session
         metrics: meter.metrics(
             ticks as f64 / sc.session.rate_hz,
             started.elapsed().as_secs_f64(),
+            slave.max_drift_m(),
         ),
         link_master_to_slave: slave.link().control_counts(),
         link_slave_to_master: master.link().control_counts(),
@@ -286,6 +328,15 @@ impl SessionResult {
         out += &format!(
             "sensing   compensated − true contact force: RMS {:.3} N, max {:.3} N\n",
             m.compensation_error_rms_n, m.compensation_error_max_n
+        );
+        let c = &m.contact;
+        out += &format!(
+            "contact   {} presses, {:.2} losses-and-regains per press; held: force oscillation RMS {:.3} N, tool {:.3} mm\n",
+            c.presses, c.chatter_per_press, c.hold_force_rms_n, c.hold_position_rms_mm
+        );
+        out += &format!(
+            "channel   largest energy out beyond in {:+.4} J; largest drift {:.2} mm\n",
+            m.channel_excess_j, m.max_drift_mm
         );
         for (name, c) in [
             ("master→slave", &self.link_master_to_slave),

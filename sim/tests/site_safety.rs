@@ -113,7 +113,13 @@ fn check_slave_fault(ticks: &[Tick], from: u64, to: u64) {
     for (k, t) in fault.iter().enumerate() {
         assert!(t.slave_fault && t.holding, "{t:?}");
         assert_eq!(t.target, before.target, "held at {} ms", t.t_ms);
-        let prev = if k == 0 { before } else { fault[k - 1] };
+        assert!(t.rendered_z >= 0.0, "never pulls: {t:?}");
+        // The master hears of the fault one period of link later: from then on its force
+        // only decreases.
+        if k == 0 {
+            continue;
+        }
+        let prev = fault[k - 1];
         assert!(
             t.rendered_z <= prev.rendered_z + 1e-12,
             "no phantom force: {t:?} after {prev:?}"

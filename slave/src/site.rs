@@ -44,6 +44,9 @@ pub struct SlaveTrace {
     pub wrench: Option<BaseWrench>,
     /// Core output.
     pub output: SlaveOutput,
+    /// The command accepted this tick: arrival less send time (ns; the sender's clock
+    /// against this site's, so equal to the link's delay on one clock).
+    pub command_age_ns: Option<u64>,
 }
 
 impl SlaveTrace {
@@ -207,6 +210,9 @@ where
             raw,
             wrench,
             output: out,
+            command_age_ns: cmd
+                .as_ref()
+                .map(|r| r.received_ns.saturating_sub(r.msg.header.sent_ns)),
         });
         self.end_tick(now_ns);
     }
@@ -264,6 +270,16 @@ where
             .map_or(0.0, |w| w.force.norm());
         SafetySnapshot::new(faults, presence, self.core.trips(), force_n)
             .with_energy(self.core.energy())
+    }
+
+    /// The passivity layer's energies so far.
+    pub fn energy(&self) -> teleop_shared::msg::EnergyReport {
+        self.core.energy()
+    }
+
+    /// The largest position drift the passivity controller left (m).
+    pub fn max_drift_m(&self) -> f64 {
+        self.core.max_drift_m()
     }
 
     /// The robot (and its sensor).

@@ -4,6 +4,8 @@
 use std::path::Path;
 
 use teleop_master::config::MasterConfig;
+use teleop_shared::msg::Site;
+use teleop_sim::link_process::LinkConfig;
 use teleop_sim::scenario::Scenario;
 use teleop_slave::config::SlaveConfig;
 use teleop_tests::{scratch, workspace_root};
@@ -17,6 +19,8 @@ fn load(path: &Path) -> Result<(), String> {
         SlaveConfig::load(path).map(|_| ())
     } else if name.starts_with("session") {
         Scenario::load(path).map(|_| ())
+    } else if name.starts_with("link") {
+        LinkConfig::load(path).map(|_| ())
     } else {
         return Err(format!(
             "{name}: no loader knows this file; add it to this test"
@@ -82,4 +86,43 @@ fn shipped_master_and_slave_agree_on_every_key() {
     let (s, _) = SlaveConfig::load(&workspace_root().join("config/slave.toml")).unwrap();
     assert_eq!(m.keys, s.keys);
     assert!(!s.zenoh.listen.is_empty() && !m.zenoh.connect.is_empty());
+}
+
+/// The `*-via-link.toml` files are `master.toml` and `slave.toml` with the keys
+/// `link.toml` gives each site (and the link's endpoint), nothing else.
+#[test]
+fn the_via_link_files_match_the_shipped_link_and_differ_from_the_sites_only_in_keys() {
+    let root = workspace_root().join("config");
+    let link = LinkConfig::load(&root.join("link.toml")).unwrap();
+    let (m, _) = MasterConfig::load(&root.join("master-via-link.toml")).unwrap();
+    let (s, _) = SlaveConfig::load(&root.join("slave-via-link.toml")).unwrap();
+    assert_eq!(m.keys, link.keys.site_plan(Site::Master));
+    assert_eq!(s.keys, link.keys.site_plan(Site::Slave));
+    for site in [&m.zenoh, &s.zenoh] {
+        assert_eq!(
+            site.connect, link.zenoh.listen,
+            "both sites connect to the link"
+        );
+        assert!(site.listen.is_empty());
+    }
+    let (m0, _) = MasterConfig::load(&root.join("master.toml")).unwrap();
+    let (s0, _) = SlaveConfig::load(&root.join("slave.toml")).unwrap();
+    let (mz, mk) = (m.zenoh.clone(), m.keys.clone());
+    assert_eq!(
+        m,
+        MasterConfig {
+            zenoh: mz,
+            keys: mk,
+            ..m0
+        }
+    );
+    let (sz, sk) = (s.zenoh.clone(), s.keys.clone());
+    assert_eq!(
+        s,
+        SlaveConfig {
+            zenoh: sz,
+            keys: sk,
+            ..s0
+        }
+    );
 }

@@ -104,7 +104,10 @@ fn run_flow() -> Flow {
         100.0 * answered
     );
     let log = logs(&[&master, &slave]);
-    assert!(sent > 4000, "master sent only {sent} commands in 5 s\n{log}");
+    assert!(
+        sent > 4000,
+        "master sent only {sent} commands in 5 s\n{log}"
+    );
     assert!(answered >= 0.90, "answered {answered}\n{log}");
     assert!(rtt > 0.0 && rtt < 20_000.0, "round trip {rtt} µs");
     assert!((rate - 1000.0).abs() < 20.0, "loop rate {rate} Hz");

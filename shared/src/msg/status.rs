@@ -163,6 +163,9 @@ pub struct EnergyReport {
     pub observed_j: f64,
     /// Energy this port's passivity controller dissipated.
     pub dissipated_j: f64,
+    /// Energy this port put into the channel that repaid its own deficit (not in
+    /// `input_j`: the channel's whole input is `input_j + repaid_j`).
+    pub repaid_j: f64,
     /// Slave: the position drift the controller left (m); 0 at the master.
     pub drift_m: f64,
     /// Ticks the controller acted in.
@@ -226,6 +229,7 @@ impl SiteStatus {
             ("energy.credit_j", self.energy.credit_j),
             ("energy.observed_j", self.energy.observed_j),
             ("energy.dissipated_j", self.energy.dissipated_j),
+            ("energy.repaid_j", self.energy.repaid_j),
             ("energy.drift_m", self.energy.drift_m),
         ];
         vals.iter().find(|(_, v)| !v.is_finite()).map(|(n, _)| *n)

@@ -19,10 +19,10 @@ pub enum PassivityMethod {
 }
 
 fn d_damping() -> f64 {
-    40.0
+    200.0
 }
 fn d_correction() -> f64 {
-    0.25
+    1.0
 }
 fn d_drift_gain() -> f64 {
     2.0

@@ -124,6 +124,7 @@ mod tests {
     #[test]
     fn a_smaller_value_is_a_restart_and_forfeits_the_credit() {
         let mut c = RemoteCredit::new(1e6);
+        c.advance(0);
         c.observe(1.0);
         c.observe(3.0);
         assert_eq!(c.advance(MS), 2.0);
@@ -137,6 +138,7 @@ mod tests {
     #[test]
     fn negative_and_non_finite_values_are_refused() {
         let mut c = RemoteCredit::new(1e6);
+        c.advance(0);
         c.observe(1.0);
         for v in [f64::NAN, f64::INFINITY, -1.0] {
             assert!(!c.observe(v));

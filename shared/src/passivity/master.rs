@@ -6,8 +6,9 @@
 //! flow is `E_obs = E_in,slave(n − T) − E_out,master(n)`; when the candidate force would
 //! make it negative the controller adds `−β v_m` with
 //! `β = α (−E_obs) / (Δt |v_m|²)` (the damping that dissipates exactly the deficit), at most
-//! `max_damping`, and the total is saturated again to the device's limit. The energy is
-//! then counted with the force actually rendered.
+//! `max_damping` and at most what cancels this step's output (`f·v_m / |v_m|²`: only a step
+//! that delivers energy is damped, and the force never grows), and the total is saturated
+//! again to the device's limit. The energy is then counted with the force rendered.
 
 use nalgebra::Vector3;
 
@@ -19,6 +20,8 @@ use crate::msg::EnergyReport;
 
 /// Below this handle speed (m/s) no damping can dissipate anything: the deficit waits.
 const MIN_SPEED_M_S: f64 = 1e-4;
+/// Time over which the damping is released once the deficit is paid (s).
+const RELEASE_S: f64 = 0.02;
 
 /// Input of one step.
 #[derive(Debug, Clone, Copy)]
@@ -29,6 +32,9 @@ pub struct MasterPcInput {
     pub velocity: Vector3<f64>,
     /// The slave's cumulative input energy, from the feedback accepted this tick.
     pub remote_input_j: Option<f64>,
+    /// Scale of the damping ceiling, 0 to 1: the fade gain of the force, so that the
+    /// damper fades in with the force it acts on and never steps.
+    pub ceiling_scale: f64,
     /// Time of this step (ns).
     pub now_ns: u64,
 }
@@ -55,6 +61,8 @@ pub struct MasterPassivity {
     /// Deficit carried over a restart (≤ 0).
     carry: f64,
     dissipated: f64,
+    repaid: f64,
+    last_damping: f64,
     acting: u64,
 }
 
@@ -70,6 +78,8 @@ impl MasterPassivity {
             output_base: 0.0,
             carry: 0.0,
             dissipated: 0.0,
+            repaid: 0.0,
+            last_damping: 0.0,
             acting: 0,
         }
     }
@@ -106,22 +116,54 @@ impl MasterPassivity {
         let p0 = self.power(&input.force, &v);
         let deficit = -self.observed(self.flows.output_after(p0, dt));
         let speed2 = v.norm_squared();
-        let (force, damping) =
-            if self.cfg.controls() && deficit > 0.0 && speed2 > MIN_SPEED_M_S.powi(2) {
-                let beta = (self.force_scale * deficit / (dt * speed2))
-                    .min(self.cfg.max_damping_n_s_per_m);
-                let (f, _) = clamp_norm(input.force - v * beta, self.max_force_n);
-                (f, beta)
-            } else {
-                (input.force, 0.0)
-            };
+        // Only a step that delivers energy (p0 < 0) is damped, and by no more than cancels
+        // that delivery (β ≤ f·v / |v|²): the force never grows and never reverses along
+        // the motion; an older deficit is repaid by the energy the operator puts in.
+        // Once damping, β is released no faster than over RELEASE_S (it only dissipates
+        // more meanwhile), so the force does not step when the deficit is paid.
+        let released = self.last_damping * (1.0 - dt / RELEASE_S).max(0.0);
+        let needed = if deficit > 0.0 {
+            self.force_scale * deficit / (dt * speed2.max(f64::MIN_POSITIVE))
+        } else {
+            0.0
+        };
+        let (force, damping) = if self.cfg.controls()
+            && needed.max(released) > 0.0
+            && p0 < 0.0
+            && speed2 > MIN_SPEED_M_S.powi(2)
+        {
+            let beta = needed
+                .max(released)
+                .min(input.force.dot(&v) / speed2)
+                .min(self.cfg.max_damping_n_s_per_m * input.ceiling_scale.clamp(0.0, 1.0));
+            let (f, _) = clamp_norm(input.force - v * beta, self.max_force_n);
+            (f, beta)
+        } else {
+            (input.force, 0.0)
+        };
+        self.last_damping = damping;
         let p = self.power(&force, &v);
         self.flows.add(p, dt);
+        self.repay(p, dt);
         if damping > 0.0 {
             self.acting += 1;
             self.dissipated += (p - p0).max(0.0) * dt;
         }
         MasterPcOutput { force, damping }
+    }
+
+    /// Energy this port puts into the channel while its own flow is in deficit repays
+    /// that deficit first, and only the rest is input for the other port: the overdraft
+    /// was stored in this side's environment (or operator), which gave it back, and
+    /// counting it twice would credit the other port with energy that is already spent.
+    fn repay(&mut self, p: f64, dt: f64) {
+        let deficit = -self.observed(self.flows.output_j);
+        if p > 0.0 && deficit > 0.0 {
+            let r = (p * dt).min(deficit);
+            self.flows.input_j -= r;
+            self.carry += r;
+            self.repaid += r;
+        }
     }
 
     /// This port's cumulative input energy, for the outgoing command (J).
@@ -137,6 +179,7 @@ impl MasterPassivity {
             credit_j: self.credit.credit(),
             observed_j: self.observed(self.flows.output_j),
             dissipated_j: self.dissipated,
+            repaid_j: self.repaid,
             drift_m: 0.0,
             acting_ticks: self.acting,
             restarts: self.credit.restarts(),
@@ -169,6 +212,7 @@ mod tests {
                 force: Vector3::new(0.0, 0.0, 2.0),
                 velocity: Vector3::new(0.0, 0.0, 0.1),
                 remote_input_j: remote,
+                ceiling_scale: 1.0,
                 now_ns: n * MS,
             },
             DT,
@@ -192,7 +236,7 @@ mod tests {
     #[test]
     fn with_enough_credit_the_force_is_untouched() {
         let mut p = pc(PassivityMethod::Tdpa);
-        active_step(&mut p, 0, Some(0.0));
+        p.observe(Some(0.0), 0);
         // 2 N / 0.5 × 0.1 m/s = 0.4 W for 100 ms: 40 mJ out; credit 1 J.
         for n in 1..100 {
             let out = active_step(&mut p, n, Some(1.0));
@@ -201,6 +245,7 @@ mod tests {
         }
         let r = p.report();
         assert!((r.output_j - 0.4 * 0.099).abs() < 1e-9, "{r:?}");
+        assert_eq!(r.acting_ticks, 0);
     }
 
     #[test]
@@ -222,6 +267,7 @@ mod tests {
                     force: Vector3::new(0.0, 0.0, 2.0),
                     velocity: Vector3::new(0.0, 0.0, -0.1),
                     remote_input_j: Some(0.0),
+                    ceiling_scale: 1.0,
                     now_ns: n * MS,
                 },
                 DT,

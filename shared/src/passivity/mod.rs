@@ -20,7 +20,12 @@
 //!   `f' = f − β v_m`, `β = α ΔE / (Δt |v_m|²)`; at the slave ([`slave::SlavePassivity`])
 //!   a velocity correction along the environment force `v' = v + γ F_e`,
 //!   `γ = ΔE / (Δt |F_e|²)`, whose integral is the position drift, which a
-//!   drift-compensation step returns towards zero with energy the observer has to spare.
+//!   drift-compensation step returns towards zero with energy the observer has to spare;
+//! - **repayment**: energy a port puts into the channel while its own observer is in
+//!   deficit (the controller could not act in time: no motion to damp, no force to back
+//!   off along, a correction at its limit) first repays that deficit, and only the rest is
+//!   reported to the other port, so the total stays passive and a deficit never locks a
+//!   site out of contact for good.
 //!
 //! Units: power is normalised to the slave force and the master velocity, so that both
 //! ports measure the same channel whatever the force scale `α` and the motion scale `s`:

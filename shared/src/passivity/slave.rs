@@ -6,11 +6,13 @@
 //! environment exerts on the tool (robot base frame), the power into the channel is
 //! `P_s = F_e·(v_s / s)`. The observer of the master-to-slave flow is
 //! `E_obs = E_in,master(n − T) − E_out,slave(n)`. When the candidate velocity would make it
-//! negative the controller adds `v_c = γ F_e`, `γ = s (−E_obs) / (Δt |F_e|²)` (the tool backs
-//! off along the force just enough to deliver no energy it did not receive). Its integral
-//! is the position drift `d = Σ v_c Δt`. When the observer has energy to spare, drift
-//! compensation adds `−k d`, scaled down so that the energy it may deliver stays within
-//! the surplus. Both corrections together are limited to `max_correction`.
+//! negative the controller adds `v_c = γ F_e`, `γ = s (−E_obs) / (Δt |F_e|²)`, at most what
+//! cancels the step's delivery (the tool stops pressing on rather than deliver energy it did
+//! not receive; an older deficit is repaid by the energy the environment gives back). Its integral
+//! is the position drift `d = Σ v_c Δt`. Otherwise (no deficit, or no force to act
+//! along) drift compensation adds `−k d`, scaled down so that the energy it may deliver
+//! stays within the surplus (zero in deficit: out of contact it still moves, since moving
+//! against no force delivers nothing). Each correction is limited to `max_correction`.
 
 use nalgebra::Vector3;
 
@@ -53,6 +55,7 @@ pub struct SlavePassivity {
     output_base: f64,
     carry: f64,
     dissipated: f64,
+    repaid: f64,
     drift: Vector3<f64>,
     max_drift: f64,
     acting: u64,
@@ -69,6 +72,7 @@ impl SlavePassivity {
             output_base: 0.0,
             carry: 0.0,
             dissipated: 0.0,
+            repaid: 0.0,
             drift: Vector3::zeros(),
             max_drift: 0.0,
             acting: 0,
@@ -103,14 +107,18 @@ impl SlavePassivity {
         let observed = self.observed(self.flows.output_after(p0, dt));
         let correction = if !self.cfg.controls() {
             Vector3::zeros()
-        } else if observed < 0.0 {
-            self.passivity_correction(&f, -observed, dt)
+        } else if observed < 0.0 && p0 < 0.0 && f.norm_squared() >= MIN_FORCE_N.powi(2) {
+            self.passivity_correction(&f, &v, -observed, dt)
         } else {
-            self.drift_compensation(&f, observed, dt)
+            // Out of contact a deficit cannot be dissipated, but moving costs no energy
+            // either: the drift is compensated with what the observer has to spare (none
+            // when in deficit, which only forbids moving into a force).
+            self.drift_compensation(&f, observed.max(0.0), dt)
         };
         let p = self.power(&f, &(v + correction));
         self.flows.add(p, dt);
-        if observed < 0.0 && correction != Vector3::zeros() {
+        self.repay(p, dt);
+        if p > p0 {
             self.acting += 1;
             self.dissipated += (p - p0).max(0.0) * dt;
         }
@@ -119,13 +127,18 @@ impl SlavePassivity {
         SlavePcOutput { correction }
     }
 
-    /// `γ F_e` with `γ = s ΔE / (Δt |F_e|²)`, limited.
-    fn passivity_correction(&self, f: &Vector3<f64>, deficit: f64, dt: f64) -> Vector3<f64> {
+    /// `γ F_e` with `γ = s ΔE / (Δt |F_e|²)`, at most what cancels this step's delivery
+    /// (`−F_e·v / |F_e|²`: the tool stops pressing on, it is not thrown back), limited
+    /// (`F_e` is not zero).
+    fn passivity_correction(
+        &self,
+        f: &Vector3<f64>,
+        v: &Vector3<f64>,
+        deficit: f64,
+        dt: f64,
+    ) -> Vector3<f64> {
         let f2 = f.norm_squared();
-        if f2 < MIN_FORCE_N.powi(2) {
-            return Vector3::zeros();
-        }
-        let gamma = self.motion_scale * deficit / (dt * f2);
+        let gamma = (self.motion_scale * deficit / (dt * f2)).min(-f.dot(v) / f2);
         clamp_norm(f * gamma, self.cfg.max_correction_m_s).0
     }
 
@@ -140,7 +153,7 @@ impl SlavePassivity {
         let wanted = (-self.drift * k).cap_magnitude(self.drift.norm() / dt);
         let v = clamp_norm(wanted, self.cfg.max_correction_m_s).0;
         let extra = (-self.power(f, &v)).max(0.0) * dt;
-        if extra > surplus {
+        if extra > surplus + f64::EPSILON {
             v * (surplus / extra)
         } else {
             v
@@ -163,6 +176,20 @@ impl SlavePassivity {
         self.max_drift
     }
 
+    /// Energy this port puts into the channel while its own flow is in deficit repays
+    /// that deficit first, and only the rest is input for the other port: the overdraft
+    /// was stored in this side's environment (or operator), which gave it back, and
+    /// counting it twice would credit the other port with energy that is already spent.
+    fn repay(&mut self, p: f64, dt: f64) {
+        let deficit = -self.observed(self.flows.output_j);
+        if p > 0.0 && deficit > 0.0 {
+            let r = (p * dt).min(deficit);
+            self.flows.input_j -= r;
+            self.carry += r;
+            self.repaid += r;
+        }
+    }
+
     /// This port's cumulative input energy, for the outgoing feedback (J).
     pub fn input_j(&self) -> f64 {
         self.flows.input_j
@@ -176,6 +203,7 @@ impl SlavePassivity {
             credit_j: self.credit.credit(),
             observed_j: self.observed(self.flows.output_j),
             dissipated_j: self.dissipated,
+            repaid_j: self.repaid,
             drift_m: self.drift.norm(),
             acting_ticks: self.acting,
             restarts: self.credit.restarts(),

@@ -6,8 +6,9 @@
 //! on the real clock inside `teleop-master run` / `teleop-slave run`.
 //!
 //! - [`scripted_hand::ScriptedHand`]: a haptic handle held by a hand that follows a
-//!   scripted reach-and-press motion through its own spring and damper, so the force the
-//!   device renders really pushes the hand back.
+//!   scripted reach-and-press motion (a cosine cycle, or press-hold-release presses from
+//!   [`press_hold`]) through its own spring and damper, so the force the device renders
+//!   really pushes the hand back.
 //! - [`spring_wall::SpringWallRobot`]: a Cartesian robot whose servo tracks the commanded
 //!   tool pose, with a compliant wall it presses into and a wrench sensor that reads the
 //!   contact force.
@@ -26,6 +27,7 @@ pub mod faults;
 pub mod instrumented;
 pub mod integrate;
 pub mod operator;
+pub mod press_hold;
 pub mod robots;
 pub mod scripted_hand;
 pub mod sensor;

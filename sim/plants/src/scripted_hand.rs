@@ -1,9 +1,11 @@
 //! A haptic handle held by a scripted hand.
 //!
-//! The hand wants to be at an intent point that moves in a smooth reach-and-press cycle
-//! `x_d(t) = start + reach · (1 − cos 2πt/T) / 2`. It holds the handle through its own
-//! spring and damper; the handle (device apparent mass plus hand mass) also feels the force
-//! the device renders:
+//! The hand wants to be at an intent point `x_d(t) = start + reach · s(t)` that moves, by
+//! `motion`, in a smooth reach-and-press cycle `s(t) = (1 − cos 2πt/T) / 2` (`"cycle"`, the
+//! default) or in repeated minimum-jerk presses held at the full reach and released
+//! (`"press-hold-release"`; the profile is in [`crate::press_hold`]). It holds the handle
+//! through its own spring and damper; the handle (device apparent mass plus hand mass) also
+//! feels the force the device renders:
 //!
 //! `m ẍ = k_h (x_d − x) + b_h (ẋ_d − ẋ) + F_device`
 //!
@@ -20,6 +22,7 @@ use teleop_hw::{
 const DEVICE: &str = "scripted-hand";
 
 use crate::integrate::Stepper;
+use crate::press_hold::{cycle_intent, Motion, PressHoldRelease};
 
 fn d_reach() -> [f64; 3] {
     [0.03, 0.0, -0.04]
@@ -42,6 +45,21 @@ fn d_mass() -> f64 {
 fn d_max_force() -> f64 {
     10.0
 }
+fn d_approach() -> f64 {
+    0.5
+}
+fn d_press() -> f64 {
+    0.5
+}
+fn d_hold() -> f64 {
+    1.5
+}
+fn d_release() -> f64 {
+    0.5
+}
+fn d_rest() -> f64 {
+    1.0
+}
 
 /// Parameters of the scripted hand and its device.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -50,12 +68,30 @@ pub struct ScriptedHandConfig {
     /// Where the intent starts (m, device frame).
     #[serde(default)]
     pub start: [f64; 3],
-    /// Displacement of the intent at the bottom of the cycle (m).
+    /// Displacement of the intent at the bottom of the cycle, the press depth (m).
     #[serde(default = "d_reach")]
     pub reach: [f64; 3],
-    /// Length of one reach-and-press cycle (s).
+    /// The intent: `"cycle"` (default) or `"press-hold-release"`.
+    #[serde(default)]
+    pub motion: Motion,
+    /// Length of one reach-and-press cycle (s); `motion = "cycle"` only.
     #[serde(default = "d_period")]
     pub period_s: f64,
+    /// `press-hold-release`: at rest at `start` before the first press (s).
+    #[serde(default = "d_approach")]
+    pub approach_s: f64,
+    /// `press-hold-release`: the minimum-jerk stroke from `start` to the full reach (s).
+    #[serde(default = "d_press")]
+    pub press_s: f64,
+    /// `press-hold-release`: time held at the full reach (s).
+    #[serde(default = "d_hold")]
+    pub hold_s: f64,
+    /// `press-hold-release`: the minimum-jerk stroke back to `start` (s).
+    #[serde(default = "d_release")]
+    pub release_s: f64,
+    /// `press-hold-release`: at rest at `start` before the next press (s).
+    #[serde(default = "d_rest")]
+    pub rest_s: f64,
     /// The operator engages (presses the pedal) this long after start (s).
     #[serde(default = "d_engage")]
     pub engage_after_s: f64,
@@ -78,7 +114,13 @@ impl Default for ScriptedHandConfig {
         Self {
             start: [0.0; 3],
             reach: d_reach(),
+            motion: Motion::Cycle,
             period_s: d_period(),
+            approach_s: d_approach(),
+            press_s: d_press(),
+            hold_s: d_hold(),
+            release_s: d_release(),
+            rest_s: d_rest(),
             engage_after_s: d_engage(),
             hand_stiffness_n_per_m: d_k(),
             hand_damping_n_s_per_m: d_b(),
@@ -89,8 +131,20 @@ impl Default for ScriptedHandConfig {
 }
 
 impl ScriptedHandConfig {
+    /// The phases of the press-hold-release intent.
+    pub fn press_hold_release(&self) -> PressHoldRelease {
+        PressHoldRelease {
+            approach_s: self.approach_s,
+            press_s: self.press_s,
+            hold_s: self.hold_s,
+            release_s: self.release_s,
+            rest_s: self.rest_s,
+        }
+    }
+
     /// Checks the values; returns the offending field and why.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
+        self.press_hold_release().check()?;
         let positive = [
             ("period_s", self.period_s),
             ("hand_stiffness_n_per_m", self.hand_stiffness_n_per_m),
@@ -157,11 +211,14 @@ impl ScriptedHand {
 
     /// Intent position and velocity `t` seconds after start.
     pub fn intent(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let w = std::f64::consts::TAU / self.cfg.period_s;
-        let reach = Vector3::from(self.cfg.reach);
-        let pos = Vector3::from(self.cfg.start) + reach * (1.0 - (w * t).cos()) / 2.0;
-        let vel = reach * (w * (w * t).sin() / 2.0);
-        (pos, vel)
+        let (reach, start) = (Vector3::from(self.cfg.reach), Vector3::from(self.cfg.start));
+        match self.cfg.motion {
+            Motion::Cycle => cycle_intent(&start, &reach, self.cfg.period_s, t),
+            Motion::PressHoldRelease => {
+                let (s, ds) = self.cfg.press_hold_release().profile(t);
+                (start + reach * s, reach * ds)
+            }
+        }
     }
 
     fn advance(&mut self, now_ns: u64) {

@@ -9,6 +9,14 @@
 //! `F_contact = n · max(0, k δ − b ẋ·n)`, so a contact pushes and never pulls. The wrench
 //! sensor reads the contact force at the tool (already free of tool gravity: the tool model
 //! comes with the sensor simulator).
+//!
+//! Integrated by semi-implicit Euler in sub-steps of `h` ([`substep_ns`]). For
+//! `m ẍ = −k x − b ẋ` that scheme is stable iff `h² k / m + 2 h b / m < 4`; in contact
+//! `k = K + k_wall`, `b = 2√(K m) + b_wall`. The sub-step is 0.25 ms, halved until
+//! `h √(k/m) ≤ 0.05` and `h b / m ≤ 0.05` (well inside that bound, and accurate), so the
+//! plant is stable on its own at any stiffness: with the shipped 4000 N/m servo and 2 kg,
+//! walls up to 7.6·10⁴ N/m keep 0.25 ms. An oscillation of a session comes from its loop
+//! (the link's delay, the force feedback), not from the plant.
 
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
@@ -124,6 +132,25 @@ impl SpringWallConfig {
     }
 }
 
+/// Base sub-step of the integrator (ns).
+const BASE_STEP_NS: u64 = 250_000;
+/// Largest `h √(k/m)` and `h b / m` the sub-step may reach.
+const STEP_MARGIN: f64 = 0.05;
+
+/// The integrator's sub-step for `cfg` (ns): 0.25 ms, halved until the stiffest (in
+/// contact) and most damped dynamics are well resolved (see the module docs).
+pub fn substep_ns(cfg: &SpringWallConfig) -> u64 {
+    let m = cfg.mass_kg;
+    let k = cfg.servo_stiffness_n_per_m + cfg.wall_stiffness_n_per_m;
+    let b = 2.0 * (cfg.servo_stiffness_n_per_m * m).sqrt() + cfg.wall_damping_n_s_per_m;
+    let rate = (k / m).sqrt().max(b / m);
+    let mut h = BASE_STEP_NS;
+    while h > 1_000 && rate * h as f64 * 1e-9 > STEP_MARGIN {
+        h /= 2;
+    }
+    h
+}
+
 /// The simulated robot, wall and wrench sensor.
 #[derive(Debug, Clone)]
 pub struct SpringWallRobot {
@@ -146,7 +173,7 @@ impl SpringWallRobot {
         let rotation = UnitQuaternion::from_euler_angles(r, p, y);
         Self {
             normal,
-            stepper: Stepper::new(250_000),
+            stepper: Stepper::new(substep_ns(&cfg)),
             x,
             v: Vector3::zeros(),
             rotation,

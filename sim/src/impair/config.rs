@@ -1,7 +1,12 @@
 //! The TOML schema of one direction's impairments (`[link.master_to_slave]` in a session
-//! scenario). Every value is checked with an error that names its key.
+//! scenario), with its time-varying profile and per-stream overrides. Every value is
+//! checked ([`super::check`]) with an error that names its key.
 
 use serde::{Deserialize, Serialize};
+
+pub use super::loss_config::LossConfig;
+use super::profile::Segment;
+use super::stream::StreamOverride;
 
 /// How jitter is distributed (netem's `distribution`); each is scaled to zero mean and
 /// the configured standard deviation (`uniform` spans ±`jitter_ms`, netem's convention).
@@ -37,37 +42,31 @@ pub struct JitterConfig {
     pub correlation: f64,
 }
 
-/// `loss`: which samples are dropped.
+/// A partial `jitter` (in a profile segment or a stream's override): the keys it gives
+/// replace those in effect, the others stay.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(tag = "model", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum LossConfig {
-    /// Nothing is lost.
-    #[default]
-    None,
-    /// Each sample is lost with probability `percent` / 100, independently.
-    Bernoulli {
-        /// Loss probability (%).
-        percent: f64,
-    },
-    /// The Gilbert–Elliott two-state model (netem `gemodel p r 1-h 1-k`): a good and a
-    /// bad state, with a loss probability in each.
-    GilbertElliott {
-        /// Probability (%) per sample of going from good to bad.
-        p_percent: f64,
-        /// Probability (%) per sample of going from bad back to good (mean burst length
-        /// 100 / r samples).
-        r_percent: f64,
-        /// Loss probability (%) in the bad state (netem's 1 − h).
-        #[serde(default = "hundred")]
-        loss_bad_percent: f64,
-        /// Loss probability (%) in the good state (netem's 1 − k).
-        #[serde(default)]
-        loss_good_percent: f64,
-    },
+#[serde(deny_unknown_fields)]
+pub struct JitterPatch {
+    /// Size of the variation (ms).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ms: Option<f64>,
+    /// Its distribution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distribution: Option<Distribution>,
+    /// Correlation with the previous draw, 0 to 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correlation: Option<f64>,
 }
 
-fn hundred() -> f64 {
-    100.0
+impl JitterPatch {
+    /// `j` with the keys this patch gives replaced.
+    pub fn apply(&self, j: JitterConfig) -> JitterConfig {
+        JitterConfig {
+            ms: self.ms.unwrap_or(j.ms),
+            distribution: self.distribution.unwrap_or(j.distribution),
+            correlation: self.correlation.unwrap_or(j.correlation),
+        }
+    }
 }
 
 /// A partition: nothing passes from `from_s` to `to_s` (seconds since the start).
@@ -118,6 +117,16 @@ pub struct DirectionConfig {
     /// Zenoh lease would expire (the sites' `zenoh.lease_ms`).
     #[serde(default = "d_lease")]
     pub lease_ms: f64,
+    /// How the impairments change over time (`[[link.<direction>.profile]]`), see
+    /// [`Segment`]; empty: constant.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub profile: Vec<Segment>,
+    /// Keys that differ for the control stream only (`[link.<direction>.control]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub control: Option<StreamOverride>,
+    /// Keys that differ for the status stream only (`[link.<direction>.status]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub status: Option<StreamOverride>,
 }
 
 fn yes() -> bool {
@@ -143,6 +152,9 @@ impl Default for DirectionConfig {
             rate_kbit_s: None,
             queue_limit: d_queue(),
             lease_ms: d_lease(),
+            profile: Vec::new(),
+            control: None,
+            status: None,
         }
     }
 }
@@ -160,88 +172,4 @@ pub struct LinkSection {
     /// Feedback and the slave's status.
     #[serde(default)]
     pub slave_to_master: DirectionConfig,
-}
-
-fn percent(key: &str, v: f64) -> Result<(), (String, String)> {
-    if (0.0..=100.0).contains(&v) {
-        Ok(())
-    } else {
-        Err((
-            key.into(),
-            format!("must be a percentage from 0 to 100, got {v}"),
-        ))
-    }
-}
-
-impl DirectionConfig {
-    /// Checks the values; returns the key at fault (relative to the direction's table)
-    /// and why.
-    pub fn check(&self) -> Result<(), (String, String)> {
-        let ms = |key: &str, v: f64| {
-            if v.is_finite() && (0.0..=60_000.0).contains(&v) {
-                Ok(())
-            } else {
-                Err((key.to_string(), format!("must be 0 to 60000 ms, got {v}")))
-            }
-        };
-        ms("delay_ms", self.delay_ms)?;
-        ms("jitter.ms", self.jitter.ms)?;
-        ms("lease_ms", self.lease_ms)?;
-        if !(0.0..=1.0).contains(&self.jitter.correlation) {
-            let v = self.jitter.correlation;
-            return Err((
-                "jitter.correlation".into(),
-                format!("must be 0 to 1, got {v}"),
-            ));
-        }
-        percent("duplicate_percent", self.duplicate_percent)?;
-        if let Some(r) = self.rate_kbit_s {
-            if !(r.is_finite() && r >= 1.0) {
-                return Err((
-                    "rate_kbit_s".into(),
-                    format!("must be at least 1 kbit/s, got {r}"),
-                ));
-            }
-        }
-        if self.queue_limit == 0 {
-            return Err(("queue_limit".into(), "must be at least 1".into()));
-        }
-        percent("corrupt_percent", self.corrupt_percent)?;
-        self.check_loss()?;
-        for (i, o) in self.outages.iter().enumerate() {
-            if !(o.from_s.is_finite() && o.to_s.is_finite() && 0.0 <= o.from_s && o.from_s < o.to_s)
-            {
-                return Err((
-                    format!("outages[{i}]"),
-                    format!("needs 0 <= from_s < to_s, got {} and {}", o.from_s, o.to_s),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    fn check_loss(&self) -> Result<(), (String, String)> {
-        match self.loss {
-            LossConfig::None => Ok(()),
-            LossConfig::Bernoulli { percent: p } => percent("loss.percent", p),
-            LossConfig::GilbertElliott {
-                p_percent,
-                r_percent,
-                loss_bad_percent,
-                loss_good_percent,
-            } => {
-                percent("loss.p_percent", p_percent)?;
-                percent("loss.r_percent", r_percent)?;
-                percent("loss.loss_bad_percent", loss_bad_percent)?;
-                percent("loss.loss_good_percent", loss_good_percent)?;
-                if r_percent == 0.0 && p_percent > 0.0 {
-                    return Err((
-                        "loss.r_percent".into(),
-                        "0 never leaves the bad state".into(),
-                    ));
-                }
-                Ok(())
-            }
-        }
-    }
 }

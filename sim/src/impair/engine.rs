@@ -1,6 +1,7 @@
 //! One stream's impairment: each offered sample is lost, delayed (constant plus jitter),
 //! maybe corrupted and duplicated, and queued until its release time; outages drop all.
-//! Pure and seeded: every time is passed in.
+//! The values in effect are the profile's at the sample's arrival time. Pure and seeded:
+//! every time is passed in.
 
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, VecDeque};
@@ -8,9 +9,10 @@ use std::collections::{BinaryHeap, VecDeque};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::config::DirectionConfig;
+use super::config::{DirectionConfig, Outage};
 use super::jitter::Jitter;
 use super::loss::Loss;
+use super::profile::{self, Params, Schedule};
 
 /// What the engine did to the samples offered so far.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -47,6 +49,10 @@ struct Pending {
 #[derive(Debug, Clone)]
 pub struct Impairment {
     cfg: DirectionConfig,
+    /// The values as a function of time (the profile).
+    schedule: Schedule,
+    /// Every partition, sorted and merged (`outages` and the profile's `outage_s`).
+    outages: Vec<Outage>,
     rng: ChaCha8Rng,
     jitter: Jitter,
     loss: Loss,
@@ -61,12 +67,16 @@ pub struct Impairment {
 }
 
 impl Impairment {
-    /// The impairment `cfg` with its randomness from `seed`, its outage schedule counted
-    /// from `origin_ns` (the configuration must have passed [`DirectionConfig::check`]).
+    /// The impairment `cfg` with its randomness from `seed`, its outages and profile
+    /// counted from `origin_ns` (the configuration must have passed
+    /// [`DirectionConfig::check`]; a stream's override, if any, is resolved by
+    /// [`DirectionConfig::for_stream`] beforehand: this one's are not read).
     pub fn new(cfg: DirectionConfig, seed: u64, origin_ns: u64) -> Self {
         Self {
             jitter: Jitter::new(cfg.jitter),
             loss: Loss::new(cfg.loss),
+            schedule: Schedule::new(&cfg),
+            outages: profile::outages(&cfg),
             cfg,
             rng: ChaCha8Rng::seed_from_u64(seed),
             queue: BinaryHeap::new(),
@@ -81,9 +91,8 @@ impl Impairment {
 
     /// Whether `now_ns` is inside an outage, and for how long it has been (s).
     pub fn outage_age_s(&self, now_ns: u64) -> Option<f64> {
-        let t = now_ns.saturating_sub(self.origin_ns) as f64 * 1e-9;
-        self.cfg
-            .outages
+        let t = self.seconds(now_ns);
+        self.outages
             .iter()
             .find(|o| (o.from_s..o.to_s).contains(&t))
             .map(|o| t - o.from_s)
@@ -104,33 +113,47 @@ impl Impairment {
             self.counts.partitioned += 1;
             return;
         }
+        let p = self.params_at(now_ns);
         if self.loss.lose(&mut self.rng) {
             self.counts.lost += 1;
             return;
         }
-        let copies = if self.rng.gen_bool(self.cfg.duplicate_percent / 100.0) {
+        let copies = if self.rng.gen_bool(p.duplicate_percent / 100.0) {
             self.counts.duplicated += 1;
             2
         } else {
             1
         };
         for _ in 0..copies {
-            let Some(sent_ns) = self.serialise(payload.len(), now_ns) else {
+            let Some(sent_ns) = self.serialise(payload.len(), now_ns, p.rate_kbit_s) else {
                 self.counts.queue_full += 1;
                 continue;
             };
             let mut bytes = payload.clone();
-            self.maybe_corrupt(&mut bytes);
-            let release_ns = self.release_time(sent_ns);
+            self.maybe_corrupt(&mut bytes, p.corrupt_percent);
+            let release_ns = self.release_time(sent_ns, p.delay_ms);
             self.schedule(release_ns, offered, bytes);
         }
     }
 
-    /// When a sample of `len` bytes offered at `now_ns` has left the rate-limited link
+    /// Seconds from the origin to `now_ns`.
+    fn seconds(&self, now_ns: u64) -> f64 {
+        now_ns.saturating_sub(self.origin_ns) as f64 * 1e-9
+    }
+
+    /// The values in effect at `now_ns`; the jitter and loss processes take theirs.
+    fn params_at(&mut self, now_ns: u64) -> Params {
+        let p = self.schedule.at(self.seconds(now_ns));
+        self.jitter.set(p.jitter);
+        self.loss.set(p.loss);
+        p
+    }
+
+    /// When a sample of `len` bytes offered at `now_ns` has left the link of `rate`
     /// (queued behind the ones before it, then `8 len / rate` on the wire); `None` when the
     /// queue is full. Without a rate, at once.
-    fn serialise(&mut self, len: usize, now_ns: u64) -> Option<u64> {
-        let Some(rate) = self.cfg.rate_kbit_s else {
+    fn serialise(&mut self, len: usize, now_ns: u64, rate: Option<f64>) -> Option<u64> {
+        let Some(rate) = rate else {
             return Some(now_ns);
         };
         while self.on_wire.front().is_some_and(|&t| t <= now_ns) {
@@ -145,8 +168,8 @@ impl Impairment {
         Some(done)
     }
 
-    fn maybe_corrupt(&mut self, bytes: &mut [u8]) {
-        if bytes.is_empty() || !self.rng.gen_bool(self.cfg.corrupt_percent / 100.0) {
+    fn maybe_corrupt(&mut self, bytes: &mut [u8], percent: f64) {
+        if bytes.is_empty() || !self.rng.gen_bool(percent / 100.0) {
             return;
         }
         let bit = self.rng.gen_range(0..bytes.len() * 8);
@@ -155,10 +178,10 @@ impl Impairment {
     }
 
     /// `sent_ns` (arrival, or the end of its time on a rate-limited link) plus the
-    /// constant delay and this sample's jitter (never negative); without reordering, never
-    /// before the previous release.
-    fn release_time(&mut self, now_ns: u64) -> u64 {
-        let delay_ms = (self.cfg.delay_ms + self.jitter.next_ms(&mut self.rng)).max(0.0);
+    /// constant delay `delay_ms` and this sample's jitter (never negative); without
+    /// reordering, never before the previous release.
+    fn release_time(&mut self, now_ns: u64, delay_ms: f64) -> u64 {
+        let delay_ms = (delay_ms + self.jitter.next_ms(&mut self.rng)).max(0.0);
         let mut release = now_ns + (delay_ms * 1e6).round() as u64;
         if !self.cfg.reorder {
             release = release.max(self.last_release_ns);
@@ -197,5 +220,9 @@ impl Impairment {
     }
 }
 
+#[cfg(test)]
+mod four_state_tests;
+#[cfg(test)]
+mod profile_tests;
 #[cfg(test)]
 mod tests;

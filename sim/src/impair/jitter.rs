@@ -26,6 +26,12 @@ impl Jitter {
         Self { cfg, last: 0.0 }
     }
 
+    /// Changes the size, shape or correlation (a time-varying profile); the correlation
+    /// goes on from the last draw.
+    pub fn set(&mut self, cfg: JitterConfig) {
+        self.cfg = cfg;
+    }
+
     /// A zero-mean, unit-variance (or, for uniform, unit half-width) draw of the shape.
     fn unit(&self, rng: &mut ChaCha8Rng) -> f64 {
         let pareto = |rng: &mut ChaCha8Rng| {

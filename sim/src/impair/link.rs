@@ -13,7 +13,8 @@ use super::config::DirectionConfig;
 use super::engine::{Counts, Impairment};
 
 /// A link whose incoming control and status streams go through an impairment each
-/// (independent random streams, the same configuration).
+/// (independent random streams; each stream's configuration is
+/// [`DirectionConfig::for_stream`], the direction's with that stream's override).
 pub struct ImpairedLink<L> {
     inner: L,
     clock: Arc<dyn Clock>,
@@ -22,15 +23,20 @@ pub struct ImpairedLink<L> {
 }
 
 impl<L: SiteLink> ImpairedLink<L> {
-    /// `inner` with its incoming streams impaired by `cfg`, randomness from `seed`, the
-    /// outage schedule counted from now on `clock`.
+    /// `inner` with its incoming streams impaired by `cfg` (each stream by its own
+    /// resolved configuration), randomness from `seed`, the outage schedule and the
+    /// profile counted from now on `clock`.
     pub fn new(inner: L, cfg: &DirectionConfig, seed: u64, clock: Arc<dyn Clock>) -> Self {
         let origin = clock.now_ns();
         Self {
             inner,
-            control: Impairment::new(cfg.clone(), seed, origin),
+            control: Impairment::new(cfg.for_stream(Stream::Control), seed, origin),
             // A different stream of draws for the status (golden-ratio offset of the seed).
-            status: Impairment::new(cfg.clone(), seed ^ 0x9E37_79B9_7F4A_7C15, origin),
+            status: Impairment::new(
+                cfg.for_stream(Stream::Status),
+                seed ^ 0x9E37_79B9_7F4A_7C15,
+                origin,
+            ),
             clock,
         }
     }
@@ -74,7 +80,8 @@ impl<L: SiteLink> SiteLink for ImpairedLink<L> {
     }
 
     /// The inner link's presence, except that an outage longer than the lease reads as a
-    /// lost peer (as a Zenoh session's lease would expire across a real partition).
+    /// lost peer (as a Zenoh session's lease would expire across a real partition); the
+    /// control stream's outages and lease decide.
     fn presence(&self) -> Presence {
         if self.control.lease_expired(self.clock.now_ns()) {
             Presence::Lost
@@ -95,3 +102,6 @@ impl<L: SiteLink> SiteLink for ImpairedLink<L> {
         self.inner.shutdown()
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -32,7 +32,10 @@ fn without_credit_the_tool_backs_off_along_the_force() {
     for n in 1..50 {
         let out = press(&mut p, n, None);
         // Exactly cancels the approach: no energy delivered.
-        assert!((out.correction - Vector3::new(0.0, 0.0, 0.1)).norm() < 1e-9, "{out:?}");
+        assert!(
+            (out.correction - Vector3::new(0.0, 0.0, 0.1)).norm() < 1e-9,
+            "{out:?}"
+        );
     }
     let r = p.report();
     assert!(r.observed_j.abs() < 1e-12, "{r:?}");
@@ -43,13 +46,13 @@ fn without_credit_the_tool_backs_off_along_the_force() {
 #[test]
 fn with_credit_the_velocity_is_untouched() {
     let mut p = pc();
-    press(&mut p, 0, Some(0.0));
+    p.observe(Some(0.0), 0);
     for n in 1..50 {
         let out = press(&mut p, n, Some(1.0));
         assert_eq!(out.correction, Vector3::zeros());
     }
-    // 5 N × 0.1 m/s for 50 ms.
-    assert!((p.report().output_j - 0.025).abs() < 1e-9);
+    // 5 N × 0.1 m/s for 49 ms.
+    assert!((p.report().output_j - 0.0245).abs() < 1e-9);
 }
 
 #[test]
@@ -61,7 +64,7 @@ fn drift_returns_to_zero_in_free_motion() {
     }
     assert!(p.drift().norm() > 1e-3);
     // Free motion: no force, so compensating costs no energy.
-    for n in 50..3000 {
+    for n in 50..8000 {
         p.step(
             &SlavePcInput {
                 velocity: Vector3::zeros(),
@@ -120,10 +123,10 @@ fn observing_only_never_corrects() {
 fn the_motion_scale_normalises_the_power() {
     let cfg = PassivitySection::default();
     let mut p = SlavePassivity::new(cfg, 0.5);
-    press(&mut p, 0, Some(0.0));
+    p.observe(Some(0.0), 0);
     for n in 1..11 {
         press(&mut p, n, Some(1.0));
     }
-    // 5 N × 0.1 m/s / 0.5 for 11 ms.
-    assert!((p.report().output_j - 1.0 * 0.011).abs() < 1e-9);
+    // 5 N × 0.1 m/s / 0.5 for 10 ms.
+    assert!((p.report().output_j - 1.0 * 0.010).abs() < 1e-9);
 }

@@ -7,12 +7,12 @@ use super::*;
 use crate::impair::config::{Distribution, JitterConfig, LossConfig, Outage};
 use crate::impair::loss::Loss;
 
-const MS: u64 = 1_000_000;
+pub(super) const MS: u64 = 1_000_000;
 const N: u64 = 100_000;
 
 /// Offers `n` samples one per ms (payload = index) and drains at every ms and at the end;
 /// returns `(index, delay_ms)` of every released copy in release order.
-fn run(cfg: DirectionConfig, seed: u64, n: u64) -> (Vec<(u64, f64)>, Counts) {
+pub(super) fn run(cfg: DirectionConfig, seed: u64, n: u64) -> (Vec<(u64, f64)>, Counts) {
     let mut e = Impairment::new(cfg, seed, 0);
     let mut out = Vec::new();
     let drain = |e: &mut Impairment, now: u64, out: &mut Vec<(u64, f64)>| {
@@ -137,7 +137,7 @@ fn bernoulli_loss_matches_its_rate() {
 }
 
 /// Lengths of the runs of consecutive lost indices.
-fn bursts(out: &[(u64, f64)], n: u64) -> Vec<u64> {
+pub(super) fn bursts(out: &[(u64, f64)], n: u64) -> Vec<u64> {
     let mut got = vec![false; n as usize];
     for &(i, _) in out {
         got[i as usize] = true;
