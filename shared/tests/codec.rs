@@ -160,7 +160,7 @@ proptest! {
     #[test]
     fn command_round_trips(c in command()) {
         let bytes = encode(&c).unwrap();
-        prop_assert_eq!(bytes.len(), HEADER_LEN + if c.echo.is_some() { 162 } else { 130 } + CRC_LEN);
+        prop_assert_eq!(bytes.len(), HEADER_LEN + if c.echo.is_some() { 170 } else { 138 } + CRC_LEN);
         prop_assert_eq!(decode::<Command>(&bytes).unwrap(), c);
     }
 
@@ -306,7 +306,7 @@ fn wrong_version_magic_and_kind_are_refused() {
             ..
         })
     ));
-    assert_eq!(good[2], 2, "wire version 2 carries the CRC");
+    assert_eq!(good[2], 3, "wire version 3 carries the passivity energies");
 }
 
 #[test]
