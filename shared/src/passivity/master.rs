@@ -13,8 +13,7 @@
 use nalgebra::Vector3;
 
 use super::config::PassivitySection;
-use super::credit::RemoteCredit;
-use super::flows::PortFlows;
+use super::observer::PortObserver;
 use crate::math::clamp_norm;
 use crate::msg::EnergyReport;
 
@@ -54,33 +53,19 @@ pub struct MasterPassivity {
     cfg: PassivitySection,
     force_scale: f64,
     max_force_n: f64,
-    flows: PortFlows,
-    credit: RemoteCredit,
-    /// Output counted before the latest restart of the slave's count.
-    output_base: f64,
-    /// Deficit carried over a restart (≤ 0).
-    carry: f64,
-    dissipated: f64,
-    repaid: f64,
+    obs: PortObserver,
     last_damping: f64,
-    acting: u64,
 }
 
 impl MasterPassivity {
     /// The layer for force scale `α` and the device's saturation force.
     pub fn new(cfg: PassivitySection, force_scale: f64, max_force_n: f64) -> Self {
         Self {
-            credit: RemoteCredit::new(cfg.max_power_w),
+            obs: PortObserver::new(cfg.max_power_w),
             cfg,
             force_scale,
             max_force_n,
-            flows: PortFlows::default(),
-            output_base: 0.0,
-            carry: 0.0,
-            dissipated: 0.0,
-            repaid: 0.0,
             last_damping: 0.0,
-            acting: 0,
         }
     }
 
@@ -93,20 +78,10 @@ impl MasterPassivity {
         }
     }
 
-    fn observed(&self, output_j: f64) -> f64 {
-        self.credit.credit() - (output_j - self.output_base) + self.carry
-    }
-
     /// Takes the slave's cumulative input energy and moves the credit on, without
     /// any power at this port (the site is not engaged: nothing flows, nothing acts).
     pub fn observe(&mut self, remote_input_j: Option<f64>, now_ns: u64) {
-        if let Some(e) = remote_input_j {
-            if self.credit.observe(e) {
-                self.carry = self.observed(self.flows.output_j).min(0.0);
-                self.output_base = self.flows.output_j;
-            }
-        }
-        self.credit.advance(now_ns);
+        self.obs.observe(remote_input_j, now_ns);
     }
 
     /// One control period of `dt` seconds.
@@ -114,7 +89,7 @@ impl MasterPassivity {
         self.observe(input.remote_input_j, input.now_ns);
         let v = input.velocity;
         let p0 = self.power(&input.force, &v);
-        let deficit = -self.observed(self.flows.output_after(p0, dt));
+        let deficit = -self.obs.observed_after(p0, dt);
         let speed2 = v.norm_squared();
         // Only a step that delivers energy (p0 < 0) is damped, and by no more than cancels
         // that delivery (β ≤ f·v / |v|²): the force never grows and never reverses along
@@ -143,47 +118,18 @@ impl MasterPassivity {
         };
         self.last_damping = damping;
         let p = self.power(&force, &v);
-        self.flows.add(p, dt);
-        self.repay(p, dt);
-        if damping > 0.0 {
-            self.acting += 1;
-            self.dissipated += (p - p0).max(0.0) * dt;
-        }
+        self.obs.record(p, p0, dt, damping > 0.0);
         MasterPcOutput { force, damping }
-    }
-
-    /// Energy this port puts into the channel while its own flow is in deficit repays
-    /// that deficit first, and only the rest is input for the other port: the overdraft
-    /// was stored in this side's environment (or operator), which gave it back, and
-    /// counting it twice would credit the other port with energy that is already spent.
-    fn repay(&mut self, p: f64, dt: f64) {
-        let deficit = -self.observed(self.flows.output_j);
-        if p > 0.0 && deficit > 0.0 {
-            let r = (p * dt).min(deficit);
-            self.flows.input_j -= r;
-            self.carry += r;
-            self.repaid += r;
-        }
     }
 
     /// This port's cumulative input energy, for the outgoing command (J).
     pub fn input_j(&self) -> f64 {
-        self.flows.input_j
+        self.obs.input_j()
     }
 
     /// The energies so far.
     pub fn report(&self) -> EnergyReport {
-        EnergyReport {
-            input_j: self.flows.input_j,
-            output_j: self.flows.output_j,
-            credit_j: self.credit.credit(),
-            observed_j: self.observed(self.flows.output_j),
-            dissipated_j: self.dissipated,
-            repaid_j: self.repaid,
-            drift_m: 0.0,
-            acting_ticks: self.acting,
-            restarts: self.credit.restarts(),
-        }
+        self.obs.report(0.0)
     }
 }
 

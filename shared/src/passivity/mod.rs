@@ -10,7 +10,7 @@
 //! on its own: what leaves it at one port never exceeds what entered it at the other,
 //! as the other port reported it (delayed). Per port:
 //!
-//! - **observer** ([`flows::PortFlows`]): `E_in(n) = Σ max(P, 0) Δt`,
+//! - **observer** ([`observer::PortObserver`], over [`flows::PortFlows`]): `E_in(n) = Σ max(P, 0) Δt`,
 //!   `E_out(n) = Σ max(−P, 0) Δt`, with `P` the power into the channel at this port;
 //! - **energy in the samples**: each message carries the sender's cumulative `E_in`
 //!   (cumulative values, so a lost sample loses nothing and a late one changes nothing:
@@ -39,10 +39,12 @@ pub mod config;
 pub mod credit;
 pub mod flows;
 pub mod master;
+pub mod observer;
 pub mod slave;
 
 pub use config::{PassivityMethod, PassivitySection};
 pub use credit::RemoteCredit;
 pub use flows::PortFlows;
 pub use master::{MasterPassivity, MasterPcInput, MasterPcOutput};
+pub use observer::PortObserver;
 pub use slave::{SlavePassivity, SlavePcInput, SlavePcOutput};

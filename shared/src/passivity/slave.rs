@@ -17,8 +17,7 @@
 use nalgebra::Vector3;
 
 use super::config::PassivitySection;
-use super::credit::RemoteCredit;
-use super::flows::PortFlows;
+use super::observer::PortObserver;
 use crate::math::clamp_norm;
 use crate::msg::EnergyReport;
 
@@ -50,32 +49,20 @@ pub struct SlavePcOutput {
 pub struct SlavePassivity {
     cfg: PassivitySection,
     motion_scale: f64,
-    flows: PortFlows,
-    credit: RemoteCredit,
-    output_base: f64,
-    carry: f64,
-    dissipated: f64,
-    repaid: f64,
+    obs: PortObserver,
     drift: Vector3<f64>,
     max_drift: f64,
-    acting: u64,
 }
 
 impl SlavePassivity {
     /// The layer for motion scale `s`.
     pub fn new(cfg: PassivitySection, motion_scale: f64) -> Self {
         Self {
-            credit: RemoteCredit::new(cfg.max_power_w),
+            obs: PortObserver::new(cfg.max_power_w),
             cfg,
             motion_scale,
-            flows: PortFlows::default(),
-            output_base: 0.0,
-            carry: 0.0,
-            dissipated: 0.0,
-            repaid: 0.0,
             drift: Vector3::zeros(),
             max_drift: 0.0,
-            acting: 0,
         }
     }
 
@@ -83,20 +70,10 @@ impl SlavePassivity {
         force.dot(velocity) / self.motion_scale
     }
 
-    fn observed(&self, output_j: f64) -> f64 {
-        self.credit.credit() - (output_j - self.output_base) + self.carry
-    }
-
     /// Takes the master's cumulative input energy and moves the credit on, without
     /// any power at this port (the site is not engaged: nothing flows, nothing acts).
     pub fn observe(&mut self, remote_input_j: Option<f64>, now_ns: u64) {
-        if let Some(e) = remote_input_j {
-            if self.credit.observe(e) {
-                self.carry = self.observed(self.flows.output_j).min(0.0);
-                self.output_base = self.flows.output_j;
-            }
-        }
-        self.credit.advance(now_ns);
+        self.obs.observe(remote_input_j, now_ns);
     }
 
     /// One control period of `dt` seconds.
@@ -104,7 +81,7 @@ impl SlavePassivity {
         self.observe(input.remote_input_j, input.now_ns);
         let (f, v) = (input.force, input.velocity);
         let p0 = self.power(&f, &v);
-        let observed = self.observed(self.flows.output_after(p0, dt));
+        let observed = self.obs.observed_after(p0, dt);
         let correction = if !self.cfg.controls() {
             Vector3::zeros()
         } else if observed < 0.0 && p0 < 0.0 && f.norm_squared() >= MIN_FORCE_N.powi(2) {
@@ -116,12 +93,7 @@ impl SlavePassivity {
             self.drift_compensation(&f, observed.max(0.0), dt)
         };
         let p = self.power(&f, &(v + correction));
-        self.flows.add(p, dt);
-        self.repay(p, dt);
-        if p > p0 {
-            self.acting += 1;
-            self.dissipated += (p - p0).max(0.0) * dt;
-        }
+        self.obs.record(p, p0, dt, p > p0);
         self.drift += correction * dt;
         self.max_drift = self.max_drift.max(self.drift.norm());
         SlavePcOutput { correction }
@@ -176,38 +148,14 @@ impl SlavePassivity {
         self.max_drift
     }
 
-    /// Energy this port puts into the channel while its own flow is in deficit repays
-    /// that deficit first, and only the rest is input for the other port: the overdraft
-    /// was stored in this side's environment (or operator), which gave it back, and
-    /// counting it twice would credit the other port with energy that is already spent.
-    fn repay(&mut self, p: f64, dt: f64) {
-        let deficit = -self.observed(self.flows.output_j);
-        if p > 0.0 && deficit > 0.0 {
-            let r = (p * dt).min(deficit);
-            self.flows.input_j -= r;
-            self.carry += r;
-            self.repaid += r;
-        }
-    }
-
     /// This port's cumulative input energy, for the outgoing feedback (J).
     pub fn input_j(&self) -> f64 {
-        self.flows.input_j
+        self.obs.input_j()
     }
 
     /// The energies so far.
     pub fn report(&self) -> EnergyReport {
-        EnergyReport {
-            input_j: self.flows.input_j,
-            output_j: self.flows.output_j,
-            credit_j: self.credit.credit(),
-            observed_j: self.observed(self.flows.output_j),
-            dissipated_j: self.dissipated,
-            repaid_j: self.repaid,
-            drift_m: self.drift.norm(),
-            acting_ticks: self.acting,
-            restarts: self.credit.restarts(),
-        }
+        self.obs.report(self.drift.norm())
     }
 }
 

@@ -47,7 +47,8 @@ pub struct ZenohLink {
     _token: LivelinessToken,
 }
 
-fn declare_err(what: &'static str, key: &str, e: impl std::fmt::Display) -> TransportError {
+/// The error of a Zenoh declaration (`what`: publisher, subscriber, …) on `key`.
+pub fn declare_err(what: &'static str, key: &str, e: impl std::fmt::Display) -> TransportError {
     TransportError::Declare {
         what,
         key: key.to_string(),
@@ -107,6 +108,52 @@ fn watch_presence(
     Ok((watcher, presence))
 }
 
+/// Opens a Zenoh session as `cfg` says, with an error that names the mode and endpoints.
+pub fn open_session(cfg: &ZenohSection) -> Result<Session, TransportError> {
+    zenoh::open(cfg.to_zenoh_config()?)
+        .wait()
+        .map_err(|e| TransportError::Open {
+            mode: cfg.mode.as_str().into(),
+            listen: cfg.listen.clone(),
+            connect: cfg.connect.clone(),
+            reason: e.to_string(),
+        })
+}
+
+/// Closes `session`, waiting at most `timeout` (Zenoh's close can hang under loss);
+/// returns whether it closed in time.
+pub fn close_session(session: Session, timeout: Duration) -> bool {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let spawned = std::thread::Builder::new()
+        .name("zenoh-close".into())
+        .spawn(move || {
+            let ok = session.close().wait().is_ok();
+            let _ = tx.send(ok);
+        });
+    spawned.is_ok() && rx.recv_timeout(timeout).unwrap_or(false)
+}
+
+/// Declares the publisher of `stream` on `key` with the sites' QoS: control express at
+/// `RealTime` priority, status at `InteractiveLow`, both dropped rather than queued under
+/// congestion.
+pub fn declare_publisher(
+    session: &Session,
+    key: &str,
+    stream: Stream,
+) -> Result<Publisher<'static>, TransportError> {
+    let (priority, express) = match stream {
+        Stream::Control => (Priority::RealTime, true),
+        Stream::Status => (Priority::InteractiveLow, false),
+    };
+    session
+        .declare_publisher(key.to_string())
+        .priority(priority)
+        .express(express)
+        .congestion_control(CongestionControl::Drop)
+        .wait()
+        .map_err(|e| declare_err("publisher", key, e))
+}
+
 impl ZenohLink {
     /// Opens the session and declares everything the site needs; the receive queues admit
     /// only envelopes of the kinds in `kinds` (a [`Site`](crate::msg::Site) gives the kinds
@@ -118,26 +165,9 @@ impl ZenohLink {
         clock: Arc<dyn Clock>,
     ) -> Result<Self, TransportError> {
         let kinds: RxKinds = kinds.into();
-        let session =
-            zenoh::open(cfg.to_zenoh_config()?)
-                .wait()
-                .map_err(|e| TransportError::Open {
-                    mode: cfg.mode.as_str().into(),
-                    listen: cfg.listen.clone(),
-                    connect: cfg.connect.clone(),
-                    reason: e.to_string(),
-                })?;
-        let publisher = |key: &str, prio: Priority, express: bool| {
-            session
-                .declare_publisher(key.to_string())
-                .priority(prio)
-                .express(express)
-                .congestion_control(CongestionControl::Drop)
-                .wait()
-                .map_err(|e| declare_err("publisher", key, e))
-        };
-        let control_pub = publisher(&keys.tx_control, Priority::RealTime, true)?;
-        let status_pub = publisher(&keys.tx_status, Priority::InteractiveLow, false)?;
+        let session = open_session(cfg)?;
+        let control_pub = declare_publisher(&session, &keys.tx_control, Stream::Control)?;
+        let status_pub = declare_publisher(&session, &keys.tx_status, Stream::Status)?;
         let overflow = Arc::new(AtomicU64::new(0));
         let mut subscribers = Vec::new();
         let (control_gate, status_gate) = (
@@ -188,17 +218,10 @@ impl ZenohLink {
     /// Closes the session, waiting at most the configured close timeout (Zenoh's close can
     /// hang when the link is lossy). Returns whether it closed in time.
     pub fn close(&mut self) -> bool {
-        let Some(session) = self.session.take() else {
-            return true;
-        };
-        let (tx, rx) = std::sync::mpsc::channel();
-        let spawned = std::thread::Builder::new()
-            .name("zenoh-close".into())
-            .spawn(move || {
-                let ok = session.close().wait().is_ok();
-                let _ = tx.send(ok);
-            });
-        spawned.is_ok() && rx.recv_timeout(self.close_timeout).unwrap_or(false)
+        match self.session.take() {
+            Some(session) => close_session(session, self.close_timeout),
+            None => true,
+        }
     }
 }
 

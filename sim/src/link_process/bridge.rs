@@ -8,39 +8,17 @@
 //! both with congestion control `Drop`.
 
 use std::sync::Arc;
-use std::time::Duration;
 
-use teleop_shared::config::ZenohSection;
 use teleop_shared::time::Clock;
+use teleop_shared::transport::zenoh_link::{declare_err, declare_publisher};
 use teleop_shared::transport::Stream;
 use teleop_shared::TransportError;
 use zenoh::pubsub::{Publisher, Subscriber};
-use zenoh::qos::{CongestionControl, Priority};
 use zenoh::sample::Sample;
 use zenoh::{Session, Wait};
 
 use super::keys::DirectionRoutes;
 use super::timer::{Shared, Sink};
-
-fn declare_err(what: &'static str, key: &str, e: impl std::fmt::Display) -> TransportError {
-    TransportError::Declare {
-        what,
-        key: key.to_string(),
-        reason: e.to_string(),
-    }
-}
-
-/// Opens the link's session.
-pub fn open(cfg: &ZenohSection) -> Result<Session, TransportError> {
-    zenoh::open(cfg.to_zenoh_config()?)
-        .wait()
-        .map_err(|e| TransportError::Open {
-            mode: cfg.mode.as_str().into(),
-            listen: cfg.listen.clone(),
-            connect: cfg.connect.clone(),
-            reason: e.to_string(),
-        })
-}
 
 /// A direction's two publishers.
 pub struct ZenohSink {
@@ -51,18 +29,9 @@ pub struct ZenohSink {
 impl ZenohSink {
     /// Declares the publishers of `routes`' outgoing keys.
     pub fn declare(session: &Session, routes: &DirectionRoutes) -> Result<Self, TransportError> {
-        let publisher = |key: &str, prio: Priority, express: bool| {
-            session
-                .declare_publisher(key.to_string())
-                .priority(prio)
-                .express(express)
-                .congestion_control(CongestionControl::Drop)
-                .wait()
-                .map_err(|e| declare_err("publisher", key, e))
-        };
         Ok(Self {
-            control: publisher(&routes.control.to, Priority::RealTime, true)?,
-            status: publisher(&routes.status.to, Priority::InteractiveLow, false)?,
+            control: declare_publisher(session, &routes.control.to, Stream::Control)?,
+            status: declare_publisher(session, &routes.status.to, Stream::Status)?,
         })
     }
 }
@@ -103,17 +72,4 @@ pub fn subscribe(
         subs.push(sub);
     }
     Ok(subs)
-}
-
-/// Closes the session, waiting at most `timeout` (Zenoh's close can hang under loss);
-/// returns whether it closed in time.
-pub fn close(session: Session, timeout: Duration) -> bool {
-    let (tx, rx) = std::sync::mpsc::channel();
-    let spawned = std::thread::Builder::new()
-        .name("zenoh-close".into())
-        .spawn(move || {
-            let ok = session.close().wait().is_ok();
-            let _ = tx.send(ok);
-        });
-    spawned.is_ok() && rx.recv_timeout(timeout).unwrap_or(false)
 }

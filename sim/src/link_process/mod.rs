@@ -17,8 +17,9 @@
 //!   and release time on arrival, as netem does), so the timer knows when to wake.
 //! - [`timer`]: one thread per direction that sleeps until the next release less a spin
 //!   window (`spin_us`, 200 µs), spins the rest on the injected clock, and republishes.
-//! - [`stats`] and [`histogram`]: what the timer threads measured (delay from arrival to
-//!   republication, the delay the engine scheduled, how late the timer was), handed to the
+//! - [`stats`]: what the timer threads measured (delay from arrival to republication, the
+//!   delay the engine scheduled, how late the timer was, in `stats::Histogram::fine`
+//!   histograms, a few µs at 20 ms), handed to the
 //!   reporter under a short lock; [`report`]: the live line and the final report.
 //! - [`liveliness`]: the proxy liveliness tokens (below); [`bridge`]: the Zenoh
 //!   subscribers and publishers; [`process`]: the whole run.
@@ -41,7 +42,6 @@
 pub mod bridge;
 pub mod config;
 pub mod error;
-pub mod histogram;
 pub mod keys;
 pub mod liveliness;
 pub mod process;

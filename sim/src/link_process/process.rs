@@ -276,7 +276,7 @@ pub fn run(
 ) -> Result<LinkSummary, LinkError> {
     let clock = Arc::new(RealClock::new());
     let dyn_clock: Arc<dyn Clock> = clock.clone();
-    let session = bridge::open(&cfg.zenoh)?;
+    let session = teleop_shared::transport::zenoh_link::open_session(&cfg.zenoh)?;
     let origin_ns = clock.now_ns();
     let mut dirs = Direction::BOTH
         .iter()
@@ -292,7 +292,10 @@ pub fn run(
         join(d.timer, &format!("link-{}-timer", d.dir.short()))?;
         reports.push(direction_report(cfg, d.dir, &d.shared, &d.stats));
     }
-    let closed_cleanly = bridge::close(session, Duration::from_millis(cfg.zenoh.close_timeout_ms));
+    let closed_cleanly = teleop_shared::transport::zenoh_link::close_session(
+        session,
+        Duration::from_millis(cfg.zenoh.close_timeout_ms),
+    );
     let [master_to_slave, slave_to_master]: [DirectionReport; 2] =
         reports.try_into().expect("two directions");
     let summary = LinkSummary {

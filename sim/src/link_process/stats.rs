@@ -7,11 +7,11 @@
 
 use teleop_shared::transport::Stream;
 
-use super::histogram::FineHistogram;
 use super::schedule::Release;
+use teleop_shared::stats::Histogram;
 
-/// One stream's releases over the whole run.
-#[derive(Debug, Clone, Default)]
+/// One stream's releases over the whole run (fine histograms: a delay to a few µs).
+#[derive(Debug, Clone)]
 pub struct StreamStats {
     /// Samples republished (duplicates included).
     pub delivered: u64,
@@ -20,11 +20,24 @@ pub struct StreamStats {
     /// Republications Zenoh refused.
     pub publish_errors: u64,
     /// Measured delay: arrival at the link to republication (ns).
-    pub delay: FineHistogram,
+    pub delay: Histogram,
     /// The delay the engine scheduled (ns): the configured delay, jitter and rate.
-    pub scheduled: FineHistogram,
+    pub scheduled: Histogram,
     /// How late the timer republished (ns): measured less scheduled.
-    pub late: FineHistogram,
+    pub late: Histogram,
+}
+
+impl Default for StreamStats {
+    fn default() -> Self {
+        Self {
+            delivered: 0,
+            reordered: 0,
+            publish_errors: 0,
+            delay: Histogram::fine(),
+            scheduled: Histogram::fine(),
+            late: Histogram::fine(),
+        }
+    }
 }
 
 impl StreamStats {
@@ -52,14 +65,24 @@ impl StreamStats {
 }
 
 /// Both streams' releases since the last live line.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct IntervalStats {
     /// Samples republished.
     pub delivered: u64,
     /// Released after a later arrival.
     pub reordered: u64,
     /// Measured delay (ns).
-    pub delay: FineHistogram,
+    pub delay: Histogram,
+}
+
+impl Default for IntervalStats {
+    fn default() -> Self {
+        Self {
+            delivered: 0,
+            reordered: 0,
+            delay: Histogram::fine(),
+        }
+    }
 }
 
 impl IntervalStats {
